@@ -1,0 +1,35 @@
+"""cbpd_taichi: conjugated-bond bond-based peridynamics (Zhou et al., EFM 2017) in Taichi.
+
+Importing this package never starts a Taichi backend: call :func:`init` first
+(the CLI does), then build a :class:`Simulation` from a scene dictionary.
+"""
+
+__version__ = "0.1.0"
+
+ARCHS = ("cpu", "gpu", "cuda", "vulkan")
+PRECISIONS = ("f64", "f32")
+
+
+def init(arch: str = "cpu", precision: str = "f64", **kwargs):
+    """Start Taichi on ``arch`` with real fields of ``precision`` ('f64' or 'f32')."""
+    import taichi as ti
+
+    if arch not in ARCHS:
+        raise ValueError(f"unknown arch {arch!r}; choose one of {ARCHS}")
+    if precision not in PRECISIONS:
+        raise ValueError(f"unknown precision {precision!r}; choose one of {PRECISIONS}")
+    fp = ti.f64 if precision == "f64" else ti.f32
+    kwargs.setdefault("offline_cache", True)
+    ti.init(arch=getattr(ti, arch), default_fp=fp, log_level=kwargs.pop("log_level", "warn"), **kwargs)
+
+
+def __getattr__(name):  # lazy: importing the package stays cheap and starts no backend
+    if name == "Simulation":
+        from .simulation import Simulation
+
+        return Simulation
+    if name == "Material":
+        from .material import Material
+
+        return Material
+    raise AttributeError(name)

@@ -1,0 +1,326 @@
+"""Materials: (E, nu, rho, G_c or K_Ic, plane, h, delta) -> micro-constants.
+
+This is the one place where macroscopic constants become the model's
+micro-constants (see ``shared/notes/physics.md`` sections 2, 4, 5, 6):
+
+* ``c_n``  normal bond stiffness           [J/m^7]   (paper Eq. 34)
+* ``k_t``  bond-pair rotational stiffness  [J/m^9]   (paper Eq. 35, corrected:
+  the paper prints ``delta^2 h`` where dimensional consistency with Eq. 9 and
+  the integral over both neighbour volumes require ``pi^2 h^2 delta^4``)
+* ``w_c``  critical bond energy            [J/m^6]   (2D form ``3 G_c/(2 h delta^3)``;
+  the paper's Eq. 41 ``4 G_c/(pi delta^4)`` is the 3D integral and would make
+  2D results depend on the thickness h)
+
+It also measures, with exact lattice sums, the effective elastic constants of
+the discrete model on a given lattice, the Poisson's-ratio stability limit
+(Bloch-wave scan of the 2x2 dynamical matrix) and the stable time step
+(paper Eq. 47 with the bond-pair term).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from . import lattice as lat
+
+PLANES = ("strain", "stress")
+MODELS = ("cbpd", "bond_based")
+CALIBRATIONS = ("continuum", "lattice")
+
+
+class MaterialError(ValueError):
+    """Raised for material constants the model cannot take; the message gives the fix."""
+
+    def __init__(self, message: str, key: str | None = None):
+        super().__init__(message)
+        self.key = key
+
+
+def lame(E: float, nu: float, plane: str) -> tuple[float, float]:
+    """2D Lame constants (lambda', mu) [Pa] for plane strain or plane stress."""
+    mu = E / (2.0 * (1.0 + nu))
+    if plane == "strain":
+        lam = E * nu / ((1.0 + nu) * (1.0 - 2.0 * nu))
+    elif plane == "stress":
+        lam = E * nu / (1.0 - nu * nu)
+    else:
+        raise MaterialError(f"plane must be one of {PLANES}, got {plane!r}", "plane")
+    return lam, mu
+
+
+def continuum_constants(E: float, nu: float, plane: str) -> dict:
+    lam, mu = lame(E, nu, plane)
+    return {"C11": lam + 2 * mu, "C12": lam, "C44": mu}
+
+
+def effective_from_C(C11: float, C12: float, C44: float, plane: str) -> dict:
+    """E_eff [Pa], nu_eff and shear anisotropy C44/((C11-C12)/2) from 2D constants."""
+    if plane == "strain":
+        nu = C12 / (C11 + C12)
+        E = (C11 - C12) * (1.0 + nu)
+    else:
+        nu = C12 / C11
+        E = C11 * (1.0 - nu * nu)
+    return {"E_eff": E, "nu_eff": nu, "shear_anisotropy": C44 / (0.5 * (C11 - C12))}
+
+
+def critical_energy_release(G_c=None, K_Ic=None, E=None, nu=None, plane="strain") -> float:
+    """G_c [J/m^2], from G_c itself or from K_Ic [Pa m^0.5]."""
+    if G_c is not None:
+        return float(G_c)
+    if K_Ic is None:
+        raise MaterialError("give material.G_c [J/m^2] or material.K_Ic [Pa m^0.5]", "G_c")
+    if plane == "strain":
+        return K_Ic**2 * (1.0 - nu * nu) / E
+    return K_Ic**2 / E
+
+
+# --------------------------------------------------------------------------- lattice sums
+
+
+@dataclass
+class Stencil:
+    """Neighbour offsets of an interior particle: ``xi`` (k, 2) [m], ``beta`` (k,)."""
+
+    xi: np.ndarray
+    beta: np.ndarray
+    area: float  # cell area [m^2]
+
+    @classmethod
+    def build(cls, lattice: str, dx: float, delta: float, rule: str) -> Stencil:
+        a = lat.lattice_vectors(lattice, dx)
+        n = int(math.ceil(delta / dx)) + 3
+        i, j = np.meshgrid(np.arange(-n, n + 1), np.arange(-n, n + 1 + 2 * n), indexing="ij")
+        i, j = i.ravel(), j.ravel() - n
+        xi = i[:, None] * a[0] + j[:, None] * a[1]
+        r = np.linalg.norm(xi, axis=1)
+        beta = lat.family_weights(xi, delta, dx, rule, lattice)
+        beta[r < 1e-12 * dx] = 0.0
+        keep = beta > 0
+        return cls(xi[keep], beta[keep], lat.cell_area(lattice, dx))
+
+
+def _bond_vectors(xi: np.ndarray):
+    r = np.linalg.norm(xi, axis=1)
+    v = xi / r[:, None]
+    a = np.stack([v[:, 0] ** 2, v[:, 1] ** 2, 2 * v[:, 0] * v[:, 1]], axis=1)  # s = a . (e11, e22, e12)
+    b = np.stack([-v[:, 0] * v[:, 1], v[:, 0] * v[:, 1], v[:, 0] ** 2 - v[:, 1] ** 2], axis=1)  # dphi = b . e
+    return r, v, a, b
+
+
+def stiffness_parts(st: Stencil, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Quadratic-form matrices M_n, M_t (3x3) with W = 1/2 e^T (c_n M_n + k_t M_t) e,
+    e = (eps11, eps22, eps12), for an interior particle (linearised energy)."""
+    r, _, a, b = _bond_vectors(st.xi)
+    w = st.beta * st.area * h  # neighbour volumes [m^3]
+    Mn = 0.5 * np.einsum("k,ki,kj->ij", r * w, a, a)
+    S0 = w.sum()
+    Wb = (w[:, None] * b).sum(axis=0)
+    Mt = S0 * np.einsum("k,ki,kj->ij", w, b, b) - np.outer(Wb, Wb)
+    return Mn, Mt
+
+
+def lattice_constants(c_n: float, k_t: float, st: Stencil, h: float) -> dict:
+    """C11, C12, C44 [Pa] of the discrete model on the stencil (exact lattice sums)."""
+    Mn, Mt = stiffness_parts(st, h)
+    M = c_n * Mn + k_t * Mt
+    return {"C11": M[0, 0], "C22": M[1, 1], "C12": M[0, 1], "C44": M[2, 2] / 4.0}
+
+
+def dynamical_matrix(c_n: float, k_t: float, st: Stencil, h: float, k: np.ndarray) -> np.ndarray:
+    """Hermitian 2x2 matrices D(k), shape (nk, 2, 2), with W = a^H D a for a Bloch
+    wave u_p = a exp(i k.X_p); rho omega^2 = 2 eig(D)."""
+    r, v, _, _ = _bond_vectors(st.xi)
+    w = st.beta * st.area * h
+    vp = np.stack([-v[:, 1], v[:, 0]], axis=1)
+    d = np.exp(1j * (k @ st.xi.T)) - 1.0  # (nk, nb)
+    Ds = 0.25 * c_n * np.einsum("qk,k,ki,kj->qij", np.abs(d) ** 2, w / r, v, v)
+    g = d[:, :, None] * (vp / r[:, None])[None, :, :]  # (nk, nb, 2)
+    S0 = w.sum()
+    Gsum = np.einsum("k,qki->qi", w, g)
+    Da = 0.5 * k_t * (S0 * np.einsum("k,qki,qkj->qij", w, g.conj(), g) - np.einsum("qi,qj->qij", Gsum.conj(), Gsum))
+    return Ds + Da
+
+
+def brillouin_samples(lattice: str, dx: float, n: int = 40) -> np.ndarray:
+    a = lat.lattice_vectors(lattice, dx)
+    b = 2 * np.pi * np.linalg.inv(a).T  # rows: reciprocal vectors
+    f = (np.arange(n) + 0.5) / n - 0.5
+    f1, f2 = np.meshgrid(f, f, indexing="ij")
+    return f1.reshape(-1, 1) * b[0] + f2.reshape(-1, 1) * b[1]
+
+
+def min_eigen_ratio(c_n: float, k_t: float, st: Stencil, h: float, ks: np.ndarray) -> float:
+    """min over k of lambda_min(D(k)) / max over k of lambda_max(D(k))."""
+    ev = np.linalg.eigvalsh(dynamical_matrix(c_n, k_t, st, h, ks))
+    return float(ev[:, 0].min() / ev[:, 1].max())
+
+
+# --------------------------------------------------------------------------- material
+
+
+@dataclass
+class Material:
+    """A calibrated conjugated-bond (or standard bond-based) material.
+
+    Inputs (SI): ``E`` [Pa], ``nu`` [-], ``rho`` [kg/m^3], ``G_c`` [J/m^2] (or
+    ``K_Ic`` [Pa m^0.5]), ``plane`` ("strain"|"stress"), ``thickness`` h [m],
+    ``delta`` [m], lattice description for lattice-dependent checks.
+    """
+
+    E: float
+    nu: float
+    rho: float
+    thickness: float
+    delta: float
+    dx: float
+    lattice: str = "square"
+    family_rule: str = "partial_area"
+    plane: str = "strain"
+    G_c: float | None = None
+    K_Ic: float | None = None
+    model: str = "cbpd"
+    calibration: str = "continuum"
+    c_n: float = field(init=False)
+    k_t: float = field(init=False)
+    w_c: float = field(init=False)
+    Gc: float = field(init=False)
+
+    def __post_init__(self):
+        self._check()
+        self.Gc = critical_energy_release(self.G_c, self.K_Ic, self.E, self.nu, self.plane)
+        lam, mu = lame(self.E, self.nu, self.plane)
+        h, d = self.thickness, self.delta
+        if self.model == "bond_based":
+            self.c_n = 12.0 * (lam + mu) / (math.pi * h * d**3)
+            self.k_t = 0.0
+        elif self.calibration == "continuum":
+            self.c_n = 12.0 * (lam + mu) / (math.pi * h * d**3)
+            self.k_t = 4.0 * (mu - lam) / (math.pi**2 * h**2 * d**4)
+        else:  # exact lattice sums: C11 and C12 of an interior particle match the target
+            st = self.stencil()
+            Mn, Mt = stiffness_parts(st, h)
+            A = np.array([[Mn[0, 0], Mt[0, 0]], [Mn[0, 1], Mt[0, 1]]])
+            self.c_n, self.k_t = (float(v) for v in np.linalg.solve(A, [lam + 2 * mu, lam]))
+        if self.calibration == "lattice":
+            # exact lattice sum of the bonds crossing a straight crack, averaged
+            # over crack directions: G = w_c A h sum_k beta_k |xi_k| / pi
+            st = self.stencil()
+            self.w_c = math.pi * self.Gc / (st.area * h * float(np.sum(st.beta * np.linalg.norm(st.xi, axis=1))))
+        else:
+            self.w_c = 3.0 * self.Gc / (2.0 * h * d**3)  # continuum integral (notes sec. 5)
+        if self.model == "cbpd" and self.k_t < 0:
+            limit = self.nu_stable_max()
+            if self.nu > limit:
+                raise MaterialError(
+                    f"nu = {self.nu:g} is beyond the stability limit nu <= {limit:.3f} of this "
+                    f"lattice ({self.lattice}, m = {self.delta / self.dx:g}, family rule "
+                    f"{self.family_rule}, plane {self.plane}): the negative bond-pair stiffness "
+                    f"k_t makes the lattice unstable and an explicit run would blow up. Use "
+                    f"nu <= {limit:.3f}, or another lattice/horizon (see `python -m cbpd_taichi calibrate`).",
+                    "nu",
+                )
+
+    def _check(self):
+        def bad(key, msg):
+            raise MaterialError(f"material.{key}: {msg}", key)
+
+        if self.model not in MODELS:
+            bad("model", f"must be one of {MODELS}, got {self.model!r}")
+        if self.plane not in PLANES:
+            bad("plane", f"must be 'strain' or 'stress', got {self.plane!r}")
+        if self.calibration not in CALIBRATIONS:
+            bad("calibration", f"must be one of {CALIBRATIONS}, got {self.calibration!r}")
+        for key in ("E", "rho", "thickness", "delta", "dx"):
+            v = getattr(self, key)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                bad(key, f"must be a positive number in SI units, got {v!r}")
+        if self.model == "bond_based":
+            fixed = 0.25 if self.plane == "strain" else 1.0 / 3.0
+            if self.nu is None:
+                self.nu = fixed
+            elif abs(self.nu - fixed) > 1e-9:
+                bad("nu", f"standard bond-based PD has a fixed Poisson's ratio nu = {fixed:.4g} in plane "
+                    f"{self.plane}; got {self.nu}. Use model: cbpd for other values.")
+        if not (isinstance(self.nu, (int, float)) and -1.0 < self.nu < 0.5):
+            bad("nu", f"Poisson's ratio must satisfy -1 < nu < 0.5, got {self.nu!r}")
+        if (self.G_c is None) == (self.K_Ic is None):
+            bad("G_c", "give exactly one of G_c [J/m^2] and K_Ic [Pa m^0.5]")
+        for key in ("G_c", "K_Ic"):
+            v = getattr(self, key)
+            if v is not None and not (isinstance(v, (int, float)) and v > 0):
+                bad(key, f"must be a positive number in SI units, got {v!r}")
+        if self.delta < self.dx * (1 - 1e-9):
+            raise MaterialError(f"horizon delta = {self.delta:g} m is smaller than the spacing dx = "
+                                f"{self.dx:g} m: no bonds. Use horizon.m >= 1 (the paper uses 3).", "delta")
+
+    # ---- lattice-dependent measurements
+    def stencil(self) -> Stencil:
+        return Stencil.build(self.lattice, self.dx, self.delta, self.family_rule)
+
+    def nu_stable_max(self, n_k: int = 40) -> float:
+        """Largest nu for which the periodic lattice is stable (Bloch-wave scan)."""
+        return nu_stable_max(self.lattice, self.dx, self.delta, self.family_rule, self.plane,
+                             self.calibration, self.thickness, n_k)
+
+    def effective(self) -> dict:
+        """Effective E [Pa], nu and shear anisotropy measured on the lattice."""
+        C = lattice_constants(self.c_n, self.k_t, self.stencil(), self.thickness)
+        out = effective_from_C(C["C11"], C["C12"], C["C44"], self.plane)
+        out.update(C)
+        return out
+
+    def stable_dt(self) -> float:
+        """Paper Eq. 47 with the bond-pair term, on an interior particle [s]:
+        dt < sqrt(2 rho / sum_j C_ij V_j), C_ij = c_n/|xi| + 2|k_t| S0/|xi|^2.
+        This bounds the largest eigenvalue of the dynamical matrix (see
+        ``bloch_dt``), so it is conservative."""
+        st = self.stencil()
+        r = np.linalg.norm(st.xi, axis=1)
+        w = st.beta * st.area * self.thickness
+        S0 = w.sum()
+        return math.sqrt(2 * self.rho / float(np.sum(w * (self.c_n / r + 2 * abs(self.k_t) * S0 / r**2))))
+
+    def bloch_dt(self, n_k: int = 40) -> float:
+        """Exact central-difference stability limit of the periodic lattice [s]."""
+        st = self.stencil()
+        ev = np.linalg.eigvalsh(dynamical_matrix(self.c_n, self.k_t, st, self.thickness,
+                                                 brillouin_samples(self.lattice, self.dx, n_k)))
+        return math.sqrt(2 * self.rho / float(ev[:, 1].max()))
+
+    def summary(self) -> dict:
+        d = {k: v for k, v in asdict(self).items()}
+        d["G_c"] = self.Gc
+        d.pop("Gc", None)
+        return d
+
+
+def nu_stable_max(lattice, dx, delta, rule, plane, calibration="continuum", h=1.0, n_k=40) -> float:
+    """Bisection on nu for the onset of a negative eigenvalue of D(k)."""
+    st = Stencil.build(lattice, dx, delta, rule)
+    ks = brillouin_samples(lattice, dx, n_k)
+    Mn, Mt = stiffness_parts(st, h)
+
+    def consts(nu):
+        lam, mu = lame(1.0, nu, plane)
+        if calibration == "lattice":
+            A = np.array([[Mn[0, 0], Mt[0, 0]], [Mn[0, 1], Mt[0, 1]]])
+            return np.linalg.solve(A, [lam + 2 * mu, lam])
+        return 12.0 * (lam + mu) / (math.pi * h * delta**3), 4.0 * (mu - lam) / (math.pi**2 * h**2 * delta**4)
+
+    def stable(nu):
+        c_n, k_t = consts(nu)
+        return min_eigen_ratio(c_n, k_t, st, h, ks) > -1e-10
+
+    lo, hi = 0.2, 0.4999
+    if stable(hi):
+        return hi
+    if not stable(lo):
+        lo = -0.99
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+    return lo

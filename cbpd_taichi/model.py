@@ -1,0 +1,230 @@
+"""From a (validated) scene dictionary to the reference data of a specimen.
+
+Plain NumPy: particle positions [m], volumes [m^3], families (CSR), pre-crack
+cuts, boundary-condition groups and no-fail flags. The Taichi solver
+(:mod:`cbpd_taichi.solver`) takes a :class:`Specimen` and owns the changing state.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import lattice as lat
+from .material import Material
+
+TIME_FUNCTIONS = {"constant": 0, "ramp": 1, "exp": 2, "linear": 3}
+BC_TYPES = ("velocity", "fixed", "traction", "pressure", "no_fail")
+
+
+class SceneError(ValueError):
+    """A scene that cannot be built; ``key`` is the dotted path of the culprit."""
+
+    def __init__(self, message: str, key: str | None = None):
+        super().__init__(message)
+        self.key = key
+
+
+# --------------------------------------------------------------------------- regions
+
+
+def _bounds(v, key):
+    if v is None:
+        return (-math.inf, math.inf)
+    lo, hi = v
+    return (-math.inf if lo is None else float(lo), math.inf if hi is None else float(hi))
+
+
+def make_shape(spec: dict, key: str = "shape", inclusive: bool = False) -> lat.Shape:
+    """A shape from ``{type: rectangle|circle|annulus|all, ...}`` (lengths in m).
+
+    Regions (``inclusive=True``) include their boundary, up to a 1e-9 relative tolerance.
+    """
+    t = spec.get("type", "rectangle")
+    eps = 1e-9
+    if t == "all":
+        return lat.Rectangle(-math.inf, math.inf, -math.inf, math.inf)
+    if t == "rectangle":
+        x0, x1 = _bounds(spec.get("x"), key)
+        y0, y1 = _bounds(spec.get("y"), key)
+        if inclusive:
+            tx = eps * max(1.0, abs(x0) if math.isfinite(x0) else 1.0, abs(x1) if math.isfinite(x1) else 1.0)
+            ty = eps * max(1.0, abs(y0) if math.isfinite(y0) else 1.0, abs(y1) if math.isfinite(y1) else 1.0)
+            return lat.Rectangle(x0 - tx, x1 + tx, y0 - ty, y1 + ty)
+        return lat.Rectangle(x0, x1, y0, y1)
+    if t == "circle":
+        r = float(spec["radius"])
+        return lat.Circle(tuple(spec["center"]), r * (1 + eps) if inclusive else r)
+    if t == "annulus":
+        r0, r1 = spec["r"]
+        return lat.Annulus(tuple(spec["center"]), float(r0) * (1 - eps if inclusive else 1), float(r1) * (1 + eps if inclusive else 1))
+    raise SceneError(f"{key}.type: unknown shape {t!r}; use rectangle, circle, annulus or all", f"{key}.type")
+
+
+def make_geometry(shapes: list) -> lat.Shape:
+    """Compose shapes in order: ``op: add`` (default, union), ``subtract``, ``intersect``."""
+    body = None
+    for k, spec in enumerate(shapes):
+        key = f"geometry.shapes[{k}]"
+        s = make_shape(spec, key)
+        op = spec.get("op", "add")
+        if body is None:
+            if op != "add":
+                raise SceneError(f"{key}.op: the first shape must be added, not {op!r}", f"{key}.op")
+            body = s
+        elif op == "add":
+            body = body | s
+        elif op == "subtract":
+            body = body - s
+        elif op == "intersect":
+            body = body & s
+        else:
+            raise SceneError(f"{key}.op: unknown {op!r}; use add, subtract or intersect", f"{key}.op")
+    if body is None:
+        raise SceneError("geometry.shapes: at least one shape is needed", "geometry.shapes")
+    return body
+
+
+# --------------------------------------------------------------------------- specimen
+
+
+@dataclass
+class Specimen:
+    """Reference configuration and loads. Arrays are NumPy, SI units.
+
+    ``x``: (n, 2) reference positions [m]; ``vol``: (n,) volumes [m^3];
+    ``family``: CSR bonds; ``cut``: (n_bonds,) bonds cut by pre-cracks;
+    ``nofail``: (n,) particles whose bonds never break;
+    velocity groups: ``vgroup`` (n,) int (-1: free), ``vmask`` (n, 2) 0/1 per
+    component, ``vamp`` (n, 2) velocity amplitude [m/s];
+    force groups: ``bgroup`` (n,) int, ``bamp`` (n, 2) body-force density
+    amplitude [N/m^3], ``brad`` (n,) radial (pressure) body-force density [N/m^3];
+    ``groups``: one dict per group: time function and centre.
+    """
+
+    x: np.ndarray
+    vol: np.ndarray
+    family: lat.Family
+    material: Material
+    dx: float
+    lattice: str
+    angle: float
+    cut: np.ndarray
+    nofail: np.ndarray
+    vgroup: np.ndarray
+    vmask: np.ndarray
+    vamp: np.ndarray
+    bgroup: np.ndarray
+    bamp: np.ndarray
+    brad: np.ndarray
+    groups: list = field(default_factory=list)
+    cracks: list = field(default_factory=list)
+
+    @property
+    def n(self) -> int:
+        return len(self.x)
+
+
+def _time_function(spec, key):
+    spec = spec or {"type": "constant"}
+    t = spec.get("type", "constant")
+    if t not in TIME_FUNCTIONS:
+        raise SceneError(f"{key}.type: unknown time function {t!r}; use one of {list(TIME_FUNCTIONS)}", f"{key}.type")
+    return {"type": t, "t1": float(spec.get("t1", 1.0)), "tau": float(spec.get("tau", 1.0))}
+
+
+def time_factor(g: dict, t: float) -> float:
+    """Host-side value of a group's time function at time t [s] (same as the kernel)."""
+    ty = g["type"]
+    if ty == "ramp":
+        return min(t / g["t1"], 1.0)
+    if ty == "exp":
+        return math.exp(-t / g["tau"])
+    if ty == "linear":
+        return t / g["t1"]
+    return 1.0
+
+
+def build_specimen(scene: dict) -> Specimen:
+    """Build the specimen of a scene dictionary (see ``scenes/README.md``)."""
+    lat_spec = scene["lattice"]
+    dx = float(lat_spec["dx"])
+    kind = lat_spec.get("type", "square")
+    angle = float(lat_spec.get("angle", 0.0))
+    hz = scene["horizon"]
+    delta = float(hz["delta"]) if "delta" in hz else float(hz["m"]) * dx
+    rule = hz.get("family", "partial_area")
+    mat = scene["material"]
+    h = float(mat["thickness"])
+    material = Material(
+        E=mat["E"], nu=mat.get("nu"), rho=mat["rho"], thickness=h, delta=delta, dx=dx, lattice=kind,
+        family_rule=rule, plane=mat.get("plane", "strain"), G_c=mat.get("G_c"), K_Ic=mat.get("K_Ic"),
+        model=mat.get("model", "cbpd"), calibration=mat.get("calibration", "lattice"),
+    )
+    geo = scene["geometry"]
+    body = make_geometry(geo["shapes"])
+    x = lat.fill(body, kind, dx, angle, lat_spec.get("origin"))
+    if len(x) == 0:
+        raise SceneError("geometry: the shapes contain no lattice point; check their sizes against lattice.dx",
+                         "geometry.shapes")
+    vol = np.full(len(x), lat.cell_area(kind, dx) * h)
+    family = lat.build_family(x, delta, dx, rule, kind, angle)
+    cracks = [(tuple(c["from"]), tuple(c["to"])) for c in geo.get("cracks", [])]
+    cut = lat.crack_cut_mask(x, family, cracks)
+    for k, (p0, p1) in enumerate(cracks):
+        if not lat.crack_cut_mask(x, family, [(p0, p1)]).any():
+            raise SceneError(f"geometry.cracks[{k}]: the crack from {p0} to {p1} cuts no bond; "
+                             "move it inside the body", f"geometry.cracks[{k}]")
+
+    n = len(x)
+    spec = Specimen(
+        x=x, vol=vol, family=family, material=material, dx=dx, lattice=kind, angle=angle, cut=cut,
+        nofail=np.zeros(n, bool), vgroup=np.full(n, -1, np.int32), vmask=np.zeros((n, 2)),
+        vamp=np.zeros((n, 2)), bgroup=np.full(n, -1, np.int32), bamp=np.zeros((n, 2)), brad=np.zeros(n),
+        cracks=cracks,
+    )
+    for k, bc in enumerate(scene.get("boundary", [])):
+        _apply_bc(spec, bc, f"boundary[{k}]")
+    return spec
+
+
+def _apply_bc(spec: Specimen, bc: dict, key: str):
+    t = bc["type"]
+    if t not in BC_TYPES:
+        raise SceneError(f"{key}.type: unknown boundary condition {t!r}; use one of {BC_TYPES}", f"{key}.type")
+    sel = make_shape(bc["region"], f"{key}.region", inclusive=True).contains(spec.x)
+    if not sel.any():
+        raise SceneError(f"{key}.region: selects no particle; enlarge it or check its coordinates [m] "
+                         "against the geometry", f"{key}.region")
+    if t == "no_fail":
+        spec.nofail |= sel
+        return
+    g = len(spec.groups)
+    tf = _time_function(bc.get("time"), f"{key}.time")
+    center = tuple(bc.get("center", bc["region"].get("center", (0.0, 0.0))))
+    spec.groups.append({**tf, "center": center, "kind": t})
+    if t in ("velocity", "fixed"):
+        if (spec.vgroup[sel] >= 0).any():
+            raise SceneError(f"{key}.region: overlaps an earlier velocity/fixed condition; "
+                             "each particle may have one", f"{key}.region")
+        comps = bc.get("components", ["x", "y"])
+        mask = np.array([float("x" in comps), float("y" in comps)])
+        value = np.zeros(2)
+        if t == "velocity":
+            v = bc["value"]
+            value = np.array(v, float) if isinstance(v, (list, tuple)) else np.array([float(v), float(v)])
+        spec.vgroup[sel] = g
+        spec.vmask[sel] = mask
+        spec.vamp[sel] = value * mask
+    else:  # traction [Pa] over an edge layer of depth `layer` [m], or pressure [Pa]
+        if (spec.bgroup[sel] >= 0).any():
+            raise SceneError(f"{key}.region: overlaps an earlier traction/pressure load; "
+                             "each particle may have one", f"{key}.region")
+        layer = float(bc.get("layer", spec.dx))
+        spec.bgroup[sel] = g
+        if t == "traction":
+            spec.bamp[sel] = np.asarray(bc["value"], float) / layer
+        else:
+            spec.brad[sel] = float(bc["value"]) / layer

@@ -1,0 +1,109 @@
+"""The Python API: a simulation built from a scene dictionary.
+
+>>> import cbpd_taichi as cb
+>>> cb.init("cpu")                                  # once, in your entry point
+>>> sim = cb.Simulation.from_scene(scene_dict)      # see scenes/README.md
+>>> sim.run(1e-5)                                   # simulated seconds
+>>> sim.damage(), sim.energies()
+
+Units are SI throughout.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+from .model import SceneError, Specimen, build_specimen
+from .solver import Solver
+
+
+class TimeStepError(SceneError):
+    pass
+
+
+def choose_dt(spec: Specimen, time_spec: dict | None) -> tuple[float, float]:
+    """(dt, dt_stable) [s]: the given ``time.dt`` checked against the stable step
+    (paper Eq. 47 with the bond-pair term), or ``time.safety`` x the stable step."""
+    time_spec = time_spec or {}
+    dt_stable = spec.material.stable_dt()
+    if time_spec.get("dt") is not None:
+        dt = float(time_spec["dt"])
+        if not (dt > 0 and math.isfinite(dt)):
+            raise TimeStepError(f"time.dt: must be a positive number of seconds, got {dt!r}", "time.dt")
+        if dt > dt_stable:
+            msg = (f"time.dt: dt = {dt:.4g} s is above the stable time step {dt_stable:.4g} s "
+                   f"(paper Eq. 47 with the bond-pair term, c_n = {spec.material.c_n:.4g} J/m^7, "
+                   f"k_t = {spec.material.k_t:.4g} J/m^9). Use dt <= {dt_stable:.4g} s, or drop "
+                   f"time.dt and set time.safety (default 0.8)")
+            if not time_spec.get("allow_unstable_dt", False):
+                raise TimeStepError(msg + "; time.allow_unstable_dt: true runs it anyway.", "time.dt")
+            warnings.warn(msg, stacklevel=2)
+        return dt, dt_stable
+    safety = float(time_spec.get("safety", 0.8))
+    if not 0 < safety <= 1:
+        raise TimeStepError(f"time.safety: must be in (0, 1], got {safety}", "time.safety")
+    return safety * dt_stable, dt_stable
+
+
+class Simulation:
+    """A specimen (reference data) and its solver (state)."""
+
+    def __init__(self, spec: Specimen, dt: float, dt_stable: float | None = None, scene: dict | None = None,
+                 *, model: str | None = None):
+        self.spec = spec
+        self.scene = scene or {}
+        self.dt_stable = dt_stable
+        self.solver = Solver(spec, dt, model=model)
+
+    @classmethod
+    def from_scene(cls, scene: dict, *, model: str | None = None) -> Simulation:
+        spec = build_specimen(scene)
+        dt, dt_stable = choose_dt(spec, scene.get("time"))
+        return cls(spec, dt, dt_stable, scene, model=model)
+
+    # delegation to the solver -----------------------------------------
+    @property
+    def t(self) -> float:
+        """Simulated time [s]."""
+        return self.solver.t
+
+    @property
+    def dt(self) -> float:
+        return self.solver.dt
+
+    def step(self, n: int = 1):
+        self.solver.step(n)
+
+    def run(self, t_end: float):
+        """Step until the simulated time reaches ``t_end`` [s]."""
+        n = max(0, int(math.ceil((t_end - self.t) / self.dt - 1e-9)))
+        self.solver.step(n)
+
+    def positions(self):
+        """Current positions x = X + u [m], shape (n, 2)."""
+        return self.solver.positions()
+
+    def displacements(self):
+        """Displacements u [m], shape (n, 2)."""
+        return self.solver.displacements()
+
+    def velocities(self):
+        """Velocities [m/s], shape (n, 2)."""
+        return self.solver.velocities()
+
+    def damage(self):
+        """Damage D in [0, 1] per particle (paper Eq. 43), shape (n,)."""
+        return self.solver.damage()
+
+    def strain_energy_density(self):
+        """Strain-energy density [J/m^3] per particle, shape (n,)."""
+        return self.solver.strain_energy_density()
+
+    def bond_state(self):
+        """True where a directed bond is intact, shape (n_bonds,)."""
+        return self.solver.bond_state()
+
+    def energies(self) -> dict:
+        """Kinetic, strain, external work and dissipated energy [J], broken bonds."""
+        return self.solver.energies()

@@ -1,0 +1,458 @@
+"""The Taichi solver: fields, kernels and the time step.
+
+Reference data (positions, volumes, CSR families, weights) are allocated once
+from a :class:`~cbpd_taichi.model.Specimen`; the changing state is the
+displacement, velocity, acceleration, bond status and the per-particle sums of
+the bond-pair term. ``ti.init`` must have been called (see
+:func:`cbpd_taichi.init`); the precision of every real field is Taichi's
+``default_fp``.
+
+Energy of the discrete model (physics notes sec. 1 and 3), per particle i::
+
+    W_i = 1/4 sum_j c_n |xi_ij| s_ij^2 w_ij + 1/2 k_t (S0_i S2_i - S1_i^2)
+    Sn_i = sum_j w_ij dphi_ij^n,   w_ij = beta_ij V_j  (intact bonds)
+
+with ``dphi_ij = atan2(xi x y, xi . y)`` the signed rotation of bond ij. The
+forces are its exact gradient (O(N) form)::
+
+    f_p = sum_j w_pj [c_n s_pj e_pj + k_t (g_pj + g_jp) e_perp_pj / |y_pj|]
+    g_pj = S0_p dphi_pj - S1_p
+"""
+
+
+
+import math
+
+import numpy as np
+import taichi as ti
+
+from .model import TIME_FUNCTIONS, Specimen
+
+PI = math.pi
+
+
+@ti.func
+def _wrap(a):
+    """Angle wrapped to (-pi, pi]."""
+    return a - 2.0 * PI * ti.round(a / (2.0 * PI))
+
+
+@ti.func
+def _cross(a, b):
+    return a[0] * b[1] - a[1] * b[0]
+
+
+@ti.data_oriented
+class Solver:
+    """Explicit velocity-Verlet solver for conjugated-bond peridynamics.
+
+    Fields (shape, units):
+
+    * ``X`` (n,) vec2 reference positions [m]; ``u`` displacements [m];
+      ``v`` velocities [m/s]; ``acc`` accelerations [m/s^2]
+    * ``vol`` (n,) volumes [m^3]; ``rho`` density [kg/m^3] (scalar)
+    * ``row_ptr`` (n+1,) i32, ``col`` (n_bonds,) i32, ``wgt`` (n_bonds,) w_ij = beta V_j [m^3],
+      ``rev`` (n_bonds,) i32 reverse bond, ``state`` (n_bonds,) u8 1 = intact
+    * ``phi`` (n_bonds,) bond rotation relative to ``psi`` of the owner [rad]
+    * ``S0`` [m^3], ``S1`` [m^3 rad], ``S2`` [m^3 rad^2] (n,) bond-pair sums;
+      ``psi`` (n,) reference rotation of each particle [rad]
+    * ``W`` (n,) strain-energy density [J/m^3]; ``work`` (n,) external work [J];
+      ``diss`` (n,) energy dissipated by broken bonds [J]
+    """
+
+    def __init__(self, spec: Specimen, dt: float, *, model: str | None = None):
+        self.spec = spec
+        mat = spec.material
+        self.model = model or mat.model  # "cbpd" | "bond_based" (k_t ignored) | "algorithm1"
+        if self.model not in ("cbpd", "bond_based", "algorithm1"):
+            raise ValueError(f"unknown kernel model {self.model!r}")
+        self.real = ti.lang.impl.get_runtime().default_fp
+        self.dt = float(dt)
+        self.t = 0.0
+        self.n_steps = 0
+        n, nb = spec.n, spec.family.n_bonds
+        self.n, self.n_bonds = n, nb
+        self.c_n = float(mat.c_n)
+        self.k_t = 0.0 if self.model == "bond_based" else float(mat.k_t)
+        self.w_c = float(mat.w_c)
+        self.rho = float(mat.rho)
+        r = self.real
+        vec = ti.types.vector(2, r)
+        self.X = ti.Vector.field(2, r, n)
+        self.u = ti.Vector.field(2, r, n)
+        self.v = ti.Vector.field(2, r, n)
+        self.acc = ti.Vector.field(2, r, n)
+        self.vol = ti.field(r, n)
+        self.row_ptr = ti.field(ti.i32, n + 1)
+        self.col = ti.field(ti.i32, max(nb, 1))
+        self.wgt = ti.field(r, max(nb, 1))
+        self.rev = ti.field(ti.i32, max(nb, 1))
+        self.state = ti.field(ti.u8, max(nb, 1))
+        self.phi = ti.field(r, max(nb, 1))
+        self.S0 = ti.field(r, n)
+        self.S1 = ti.field(r, n)
+        self.S2 = ti.field(r, n)
+        self.psi = ti.field(r, n)
+        self.W = ti.field(r, n)
+        self.work = ti.field(ti.f64, n)
+        self.diss = ti.field(ti.f64, n)
+        self.breakable = ti.field(ti.u8, n)
+        self.damage_f = ti.field(r, n)
+        # boundary conditions (see Specimen)
+        self.vgroup = ti.field(ti.i32, n)
+        self.vmask = ti.Vector.field(2, r, n)
+        self.vamp = ti.Vector.field(2, r, n)
+        self.bgroup = ti.field(ti.i32, n)
+        self.bamp = ti.Vector.field(2, r, n)
+        self.brad = ti.field(r, n)
+        self.bext = ti.Vector.field(2, r, n)
+        ng = max(len(spec.groups), 1)
+        self.gtype = ti.field(ti.i32, ng)
+        self.gpar = ti.Vector.field(4, r, ng)  # t1, tau, centre x, centre y
+        if self.model == "algorithm1":
+            self.g_alg = ti.field(r, max(nb, 1))
+            self.q_alg = ti.field(r, max(nb, 1))
+        self._vec = vec
+        self._upload()
+
+    # ------------------------------------------------------------------ setup
+    def _upload(self):
+        s, f = self.spec, self.spec.family
+        rt = np.float64 if self.real == ti.f64 else np.float32
+        self.X.from_numpy(s.x.astype(rt))
+        self.vol.from_numpy(s.vol.astype(rt))
+        self.row_ptr.from_numpy(f.row_ptr.astype(np.int32))
+        if self.n_bonds:
+            self.col.from_numpy(f.col.astype(np.int32))
+            self.wgt.from_numpy((f.beta * s.vol[f.col]).astype(rt))
+            self.rev.from_numpy(f.rev.astype(np.int32))
+            self.state.from_numpy((~s.cut).astype(np.uint8))
+        self.breakable.from_numpy((~s.nofail).astype(np.uint8))
+        self.vgroup.from_numpy(s.vgroup.astype(np.int32))
+        self.vmask.from_numpy(s.vmask.astype(rt))
+        self.vamp.from_numpy(s.vamp.astype(rt))
+        self.bgroup.from_numpy(s.bgroup.astype(np.int32))
+        self.bamp.from_numpy(s.bamp.astype(rt))
+        self.brad.from_numpy(s.brad.astype(rt))
+        if s.groups:
+            self.gtype.from_numpy(np.array([TIME_FUNCTIONS[g["type"]] for g in s.groups], np.int32))
+            self.gpar.from_numpy(np.array([[g["t1"], g["tau"], *g["center"]] for g in s.groups], rt))
+        self.reset_state()
+
+    def reset_state(self):
+        """Zero displacement, velocity and accumulators; restore the initial bonds."""
+        for fld in (self.u, self.v, self.acc, self.bext):
+            fld.fill(0)
+        for fld in (self.psi, self.work, self.diss, self.W):
+            fld.fill(0)
+        if self.n_bonds:
+            self.state.from_numpy((~self.spec.cut).astype(np.uint8))
+        self.t = 0.0
+        self.n_steps = 0
+        self._initial_forces()
+
+    def _initial_forces(self):
+        self._sums()
+        self._forces_only()
+
+    # ------------------------------------------------------------------ helpers
+    @ti.func
+    def _fac(self, g, t):
+        ty = self.gtype[g]
+        p = self.gpar[g]
+        f = ti.cast(1.0, self.real)
+        if ty == 1:
+            f = ti.min(t / p[0], 1.0)
+        elif ty == 2:
+            f = ti.exp(-t / p[1])
+        elif ty == 3:
+            f = t / p[0]
+        return f
+
+    @ti.func
+    def _body_force(self, i, t):
+        b = ti.Vector([0.0, 0.0], self.real)
+        g = self.bgroup[i]
+        if g >= 0:
+            f = self._fac(g, t)
+            b = self.bamp[i] * f
+            if self.brad[i] != 0:
+                c = ti.Vector([self.gpar[g][2], self.gpar[g][3]], self.real)
+                d = self.X[i] + self.u[i] - c
+                b += self.brad[i] * f * d / ti.max(d.norm(), 1e-30)
+        return b
+
+    # ------------------------------------------------------------------ kernels
+    @ti.kernel
+    def _kick_drift(self, dt: ti.f64, t_half: ti.f64):
+        """Half kick v += dt/2 a, prescribed velocities at t + dt/2, drift u += dt v;
+        the reference rotation psi moves to the mean bond rotation (physics notes sec. 3)."""
+        for i in range(self.n):
+            vi = self.v[i] + 0.5 * dt * self.acc[i]
+            g = self.vgroup[i]
+            if g >= 0:
+                m = self.vmask[i]
+                vset = self.vamp[i] * self._fac(g, t_half)
+                vnew = (1 - m) * vi + m * vset
+                # work done by the constraint: kinetic energy it adds
+                self.work[i] += 0.5 * self.rho * self.vol[i] * (vnew.norm_sqr() - vi.norm_sqr())
+                vi = vnew
+            self.v[i] = vi
+            self.u[i] += dt * vi
+            if self.S0[i] > 0:
+                self.psi[i] = _wrap(self.psi[i] + self.S1[i] / self.S0[i])
+
+    @ti.kernel
+    def _sums(self):
+        """Bond rotations dphi and the sums S0, S1, S2 (physics notes sec. 3)."""
+        for i in range(self.n):
+            s0 = ti.cast(0.0, self.real)
+            s1 = ti.cast(0.0, self.real)
+            s2 = ti.cast(0.0, self.real)
+            xi_i = self.X[i]
+            ui = self.u[i]
+            psi = self.psi[i]
+            for b in range(self.row_ptr[i], self.row_ptr[i + 1]):
+                if self.state[b]:
+                    j = self.col[b]
+                    xi = self.X[j] - xi_i
+                    y = xi + self.u[j] - ui
+                    d = _wrap(ti.atan2(_cross(xi, y), xi.dot(y)) - psi)
+                    self.phi[b] = d
+                    w = self.wgt[b]
+                    s0 += w
+                    s1 += w * d
+                    s2 += w * d * d
+            self.S0[i] = s0
+            self.S1[i] = s1
+            self.S2[i] = s2
+
+    @ti.kernel
+    def _alg1_pairs(self):
+        """Reference: the paper's Algorithm 1, a double loop over bond pairs with an
+        arccos per pair (O(family^2)). As printed it sums *unsigned* angle changes
+        theta_jik - theta0_jik, which is not the gradient of its own energy; here
+        each pair's term gets its sign from the geometry (the sign of the deformed
+        cross product y_ij x y_ik), which makes it equal to dphi_ik - dphi_ij.
+        Stores g_b = sum_k w_ik (dphi_ij - dphi_ik) and q_b = sum_k w_ik (dtheta)^2."""
+        for i in range(self.n):
+            xi_i = self.X[i]
+            ui = self.u[i]
+            for b in range(self.row_ptr[i], self.row_ptr[i + 1]):
+                g = ti.cast(0.0, self.real)
+                q = ti.cast(0.0, self.real)
+                if self.state[b]:
+                    j = self.col[b]
+                    xj = self.X[j] - xi_i
+                    yj = xj + self.u[j] - ui
+                    for c in range(self.row_ptr[i], self.row_ptr[i + 1]):
+                        if c != b and self.state[c]:
+                            k = self.col[c]
+                            xk = self.X[k] - xi_i
+                            yk = xk + self.u[k] - ui
+                            c0 = ti.math.clamp(xj.dot(xk) / (xj.norm() * xk.norm()), -1.0, 1.0)
+                            c1 = ti.math.clamp(yj.dot(yk) / (yj.norm() * yk.norm()), -1.0, 1.0)
+                            dth = ti.acos(c1) - ti.acos(c0)
+                            sgn = ti.math.sign(_cross(yj, yk))
+                            g -= self.wgt[c] * sgn * dth
+                            q += self.wgt[c] * dth * dth
+                self.g_alg[b] = g
+                self.q_alg[b] = q
+
+    @ti.func
+    def _bond_terms(self, p, b, j):
+        """(g_pj, g_jp, Q_p, Q_j) of bond b = p->j from the O(N) sums or Algorithm 1."""
+        g_pj = ti.cast(0.0, self.real)
+        g_jp = ti.cast(0.0, self.real)
+        q_p = ti.cast(0.0, self.real)
+        q_j = ti.cast(0.0, self.real)
+        if ti.static(self.model == "algorithm1"):
+            rb = self.rev[b]
+            g_pj, g_jp = self.g_alg[b], self.g_alg[rb]
+            q_p, q_j = self.q_alg[b], self.q_alg[rb]
+        elif ti.static(self.model == "cbpd"):
+            d_p = self.phi[b]
+            d_j = _wrap(d_p + self.psi[p] - self.psi[j])  # the same rotation in j's frame
+            g_pj = self.S0[p] * d_p - self.S1[p]
+            g_jp = self.S0[j] * d_j - self.S1[j]
+            q_p = self.S2[p] - 2 * d_p * self.S1[p] + d_p * d_p * self.S0[p]
+            q_j = self.S2[j] - 2 * d_j * self.S1[j] + d_j * d_j * self.S0[j]
+        return g_pj, g_jp, q_p, q_j
+
+    @ti.func
+    def _internal(self, p, fail: ti.template()):
+        """Force density on p [N/m^3], its strain-energy density [J/m^3]; with
+        ``fail``, bonds whose energy exceeds w_c break (Eqs. 39-42) and the energy
+        they held is booked as dissipated."""
+        f = ti.Vector([0.0, 0.0], self.real)
+        e_str = ti.cast(0.0, self.real)
+        e_diss = ti.cast(0.0, self.real)
+        b0s0 = ti.cast(0.0, self.real)
+        b0s1 = ti.cast(0.0, self.real)
+        b0s2 = ti.cast(0.0, self.real)
+        xp = self.X[p]
+        up = self.u[p]
+        kt = self.k_t
+        cn = self.c_n
+        for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
+            if self.state[b]:
+                j = self.col[b]
+                xi = self.X[j] - xp
+                y = xi + self.u[j] - up
+                L = xi.norm()
+                ly = y.norm()
+                s = (ly - L) / L
+                e = y / ly
+                w = self.wgt[b]
+                fb = cn * s * e
+                e_bond = 0.5 * cn * s * s * L
+                if ti.static(self.model != "bond_based"):
+                    g_pj, g_jp, q_p, q_j = self._bond_terms(p, b, j)
+                    fb += kt * (g_pj + g_jp) / ly * ti.Vector([-e[1], e[0]])
+                    e_bond += 0.25 * kt * (q_p + q_j)
+                f += w * fb
+                e_str += 0.25 * cn * L * s * s * w
+                if ti.static(fail):
+                    if e_bond > self.w_c and self.breakable[p] and self.breakable[j]:
+                        self.state[b] = ti.u8(0)
+                        e_diss += 0.25 * cn * L * s * s * w
+                        if ti.static(self.model == "cbpd"):
+                            d = self.phi[b]
+                            b0s0 += w
+                            b0s1 += w * d
+                            b0s2 += w * d * d
+        if ti.static(self.model == "cbpd"):
+            s0, s1, s2 = self.S0[p], self.S1[p], self.S2[p]
+            a_old = s0 * s2 - s1 * s1
+            e_str += 0.5 * kt * a_old
+            if ti.static(fail):
+                s0 -= b0s0
+                s1 -= b0s1
+                s2 -= b0s2
+                e_diss += 0.5 * kt * (a_old - (s0 * s2 - s1 * s1))
+        elif ti.static(self.model == "algorithm1"):
+            a2 = ti.cast(0.0, self.real)
+            for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
+                a2 += self.wgt[b] * self.q_alg[b] * ti.cast(self.state[b], self.real)
+            e_str += 0.25 * kt * a2
+        return f, e_str, e_diss
+
+    @ti.kernel
+    def _forces_only(self):
+        """Accelerations of the current state, no failure (initial state, tests)."""
+        for p in range(self.n):
+            f, e_str, _ = self._internal(p, False)
+            self.W[p] = e_str
+            self.bext[p] = self._body_force(p, 0.0)
+            self.acc[p] = (f + self.bext[p]) / self.rho
+
+    @ti.kernel
+    def _forces_kick(self, dt: ti.f64, t_new: ti.f64, fail: ti.i32):
+        """Internal forces, bond failure, external loads at t + dt, second half kick."""
+        for p in range(self.n):
+            f = ti.Vector([0.0, 0.0], self.real)
+            e_str = ti.cast(0.0, self.real)
+            e_diss = ti.cast(0.0, self.real)
+            if fail:
+                f, e_str, e_diss = self._internal(p, True)
+            else:
+                f, e_str, e_diss = self._internal(p, False)
+            self.W[p] = e_str
+            self.diss[p] += self.vol[p] * e_diss
+            b_new = self._body_force(p, t_new)
+            vh = self.v[p]
+            # trapezoidal work of the external body force over the drift dt * v_half
+            self.work[p] += 0.5 * dt * self.vol[p] * (self.bext[p] + b_new).dot(vh)
+            self.bext[p] = b_new
+            a = (f + b_new) / self.rho
+            self.acc[p] = a
+            vi = vh + 0.5 * dt * a
+            g = self.vgroup[p]
+            if g >= 0:
+                m = self.vmask[p]
+                vnew = (1 - m) * vi + m * self.vamp[p] * self._fac(g, t_new)
+                self.work[p] += 0.5 * self.rho * self.vol[p] * (vnew.norm_sqr() - vi.norm_sqr())
+                vi = vnew
+            self.v[p] = vi
+
+    @ti.kernel
+    def _damage(self):
+        """Eq. 43: D_i = 1 - (intact weighted family) / (whole weighted family)."""
+        for i in range(self.n):
+            tot = ti.cast(0.0, self.real)
+            ok = ti.cast(0.0, self.real)
+            for b in range(self.row_ptr[i], self.row_ptr[i + 1]):
+                tot += self.wgt[b]
+                ok += self.wgt[b] * ti.cast(self.state[b], self.real)
+            self.damage_f[i] = 1.0 - ok / tot if tot > 0 else 1.0
+
+    @ti.kernel
+    def _energies(self) -> ti.types.vector(5, ti.f64):
+        out = ti.Vector([0.0, 0.0, 0.0, 0.0, 0.0], ti.f64)
+        for i in range(self.n):
+            vi = ti.cast(self.v[i], ti.f64)
+            out[0] += 0.5 * self.rho * self.vol[i] * vi.norm_sqr()
+            out[1] += ti.cast(self.vol[i] * self.W[i], ti.f64)
+            out[2] += self.work[i]
+            out[3] += self.diss[i]
+        for b in range(self.n_bonds):
+            out[4] += ti.cast(self.state[b] == 0, ti.f64)
+        return out
+
+    # ------------------------------------------------------------------ public
+    def geometry_pass(self):
+        """Bond rotations and sums of the current state (first pass of a step)."""
+        if self.model == "cbpd":
+            self._sums()
+        elif self.model == "algorithm1":
+            self._alg1_pairs()
+
+    def step(self, n: int = 1, *, fail: bool = True):
+        """Advance ``n`` time steps of size ``dt`` [s] (velocity Verlet)."""
+        dt = self.dt
+        for _ in range(n):
+            self._kick_drift(dt, self.t + 0.5 * dt)
+            self.geometry_pass()
+            self._forces_kick(dt, self.t + dt, int(fail))
+            self.t += dt
+            self.n_steps += 1
+
+    def compute_forces(self) -> np.ndarray:
+        """Force densities [N/m^3] of the current displacement (no failure), (n, 2)."""
+        if self.model == "cbpd":
+            self._sums()
+        elif self.model == "algorithm1":
+            self._alg1_pairs()
+        self._forces_only()
+        return self.acc.to_numpy().astype(np.float64) * self.rho - self.bext.to_numpy()
+
+    def energies(self) -> dict:
+        """Kinetic, strain, external work, dissipated [J]; broken bonds (directed/2)."""
+        e = self._energies()
+        return {"kinetic": float(e[0]), "strain": float(e[1]), "external_work": float(e[2]),
+                "dissipated": float(e[3]), "broken_bonds": int(round(e[4])) // 2}
+
+    def damage(self) -> np.ndarray:
+        self._damage()
+        return self.damage_f.to_numpy()
+
+    def positions(self) -> np.ndarray:
+        return self.spec.x + self.u.to_numpy()
+
+    def displacements(self) -> np.ndarray:
+        return self.u.to_numpy()
+
+    def velocities(self) -> np.ndarray:
+        return self.v.to_numpy()
+
+    def strain_energy_density(self) -> np.ndarray:
+        return self.W.to_numpy()
+
+    def bond_state(self) -> np.ndarray:
+        return self.state.to_numpy()[: self.n_bonds].astype(bool)
+
+    def set_displacement(self, u: np.ndarray):
+        self.u.from_numpy(np.ascontiguousarray(u, dtype=self.u.to_numpy().dtype))
+
+    def set_velocity(self, v: np.ndarray):
+        self.v.from_numpy(np.ascontiguousarray(v, dtype=self.v.to_numpy().dtype))
