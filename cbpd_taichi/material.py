@@ -183,7 +183,8 @@ class Material:
     G_c: float | None = None
     K_Ic: float | None = None
     model: str = "cbpd"
-    calibration: str = "continuum"
+    calibration: str = "lattice"
+    nu_check: bool = True
     c_n: float = field(init=False)
     k_t: float = field(init=False)
     w_c: float = field(init=False)
@@ -205,14 +206,10 @@ class Material:
             Mn, Mt = stiffness_parts(st, h)
             A = np.array([[Mn[0, 0], Mt[0, 0]], [Mn[0, 1], Mt[0, 1]]])
             self.c_n, self.k_t = (float(v) for v in np.linalg.solve(A, [lam + 2 * mu, lam]))
-        if self.calibration == "lattice":
-            # exact lattice sum of the bonds crossing a straight crack, averaged
-            # over crack directions: G = w_c A h sum_k beta_k |xi_k| / pi
-            st = self.stencil()
-            self.w_c = math.pi * self.Gc / (st.area * h * float(np.sum(st.beta * np.linalg.norm(st.xi, axis=1))))
-        else:
-            self.w_c = 3.0 * self.Gc / (2.0 * h * d**3)  # continuum integral (notes sec. 5)
-        if self.model == "cbpd" and self.k_t < 0:
+        # continuum integral of the bonds crossing a straight crack (notes sec. 5); on the
+        # lattice it is within 4 % (tests/test_fracture_energy.py measures it)
+        self.w_c = 3.0 * self.Gc / (2.0 * h * d**3)
+        if self.model == "cbpd" and self.k_t < 0 and self.nu_check:
             limit = self.nu_stable_max()
             if self.nu > limit:
                 raise MaterialError(

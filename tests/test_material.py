@@ -1,0 +1,164 @@
+"""Calibration, effective constants, stability limit, time step, fracture energy."""
+
+import math
+
+import numpy as np
+import pytest
+from helpers import scene
+
+from cbpd_taichi import lattice as lat
+from cbpd_taichi.material import Material, MaterialError, effective_from_C, nu_stable_max
+from cbpd_taichi.model import build_specimen
+from cbpd_taichi.solver import Solver
+
+
+def patch_constants(spec):
+    """C11, C22, C12, C44 [Pa] from homogeneous strains of a patch, read at the
+    interior particle nearest the centre (Taichi kernels, nonlinear energy at 1e-7)."""
+    s = Solver(spec, 1e-9)
+    c = spec.x.mean(axis=0)
+    i0 = int(np.argmin(np.linalg.norm(spec.x - c, axis=1)))
+    x = spec.x - spec.x[i0]
+    eps = 1e-7
+
+    def W(e11, e22, e12):
+        Eps = np.array([[e11, e12], [e12, e22]])
+        s.set_displacement(x @ Eps.T)
+        s.compute_forces()
+        return s.strain_energy_density()[i0]
+
+    C11 = 2 * W(eps, 0, 0) / eps**2
+    C22 = 2 * W(0, eps, 0) / eps**2
+    C12 = (W(eps, eps, 0) - 0.5 * (C11 + C22) * eps**2) / eps**2
+    C44 = W(0, 0, eps) / (2 * eps**2)
+    return C11, C22, C12, C44
+
+
+PATCH = [{"type": "rectangle", "x": [0, 0.011], "y": [0, 0.011]}]
+
+
+@pytest.mark.parametrize("lattice", ["square", "hex"])
+@pytest.mark.parametrize("plane", ["strain", "stress"])
+@pytest.mark.parametrize("nu", [0.1, 0.2, 0.3])
+def test_effective_constants_on_patch(lattice, plane, nu, record_property):
+    spec = build_specimen(scene(geometry__shapes=PATCH, lattice__type=lattice, material__plane=plane,
+                                material__nu=nu))
+    C11, C22, C12, C44 = patch_constants(spec)
+    eff = effective_from_C(0.5 * (C11 + C22), C12, C44, plane)
+    record_property("effective", eff)
+    print(f"{lattice} {plane} nu={nu}: nu_eff={eff['nu_eff']:.4f} E_eff/E={eff['E_eff'] / 30e9:.4f} "
+          f"C44/((C11-C12)/2)={eff['shear_anisotropy']:.3f}")
+    assert abs(eff["nu_eff"] - nu) <= 0.02
+    assert abs(eff["E_eff"] / 30e9 - 1) <= 0.05
+    # the Taichi kernels agree with the NumPy lattice sums of `calibrate`
+    ls = spec.material.effective()
+    assert C11 == pytest.approx(ls["C11"], rel=1e-5)
+    assert C12 == pytest.approx(ls["C12"], rel=1e-4)
+    assert C44 == pytest.approx(ls["C44"], rel=1e-5)
+    if lattice == "hex":
+        assert eff["shear_anisotropy"] == pytest.approx(1.0, abs=0.01)  # hexagonal lattice is isotropic
+
+
+@pytest.mark.parametrize(
+    "rule,lattice,nu,expected",
+    # physics notes, section 2 (continuum calibration, m = 3, plane strain)
+    [("le", "square", 0.1, 0.109), ("le", "square", 0.2, 0.197), ("le", "square", 0.3, 0.286),
+     ("lt", "square", 0.1, 0.161), ("lt", "square", 0.3, 0.351), ("lt", "hex", 0.2, 0.204),
+     ("le", "hex", 0.2, 0.199), ("partial_area", "square", 0.1, 0.114), ("partial_area", "square", 0.2, 0.201),
+     ("partial_area", "square", 0.3, 0.287), ("partial_area", "hex", 0.3, 0.297)],
+)
+def test_notes_table_of_effective_nu(rule, lattice, nu, expected):
+    m = Material(E=1e9, nu=nu, rho=1e3, thickness=1e-3, delta=3e-3, dx=1e-3, lattice=lattice,
+                 family_rule=rule, G_c=1.0, calibration="continuum")
+    assert m.effective()["nu_eff"] == pytest.approx(expected, abs=0.0015)
+
+
+def test_notes_effective_E_of_paper_rule():
+    m = Material(E=1e9, nu=0.2, rho=1e3, thickness=1e-3, delta=3e-3, dx=1e-3, family_rule="lt", G_c=1.0,
+                 calibration="continuum")
+    eff = m.effective()
+    assert eff["E_eff"] / 1e9 == pytest.approx(0.71, abs=0.01)
+    assert eff["shear_anisotropy"] == pytest.approx(1.40, abs=0.01)
+
+
+def test_corrected_formulas_closed_form():
+    E, nu, h, d = 31.37e9, 0.2, 1e-3, 3e-3
+    m = Material(E=E, nu=nu, rho=2400, thickness=h, delta=d, dx=1e-3, G_c=10.0, calibration="continuum")
+    assert m.c_n == pytest.approx(6 * E / ((1 + nu) * (1 - 2 * nu) * math.pi * h * d**3), rel=1e-12)
+    assert m.k_t == pytest.approx(2 * E * (1 - 4 * nu) / ((1 + nu) * (1 - 2 * nu) * math.pi**2 * h**2 * d**4),
+                                  rel=1e-12)
+    assert m.w_c == pytest.approx(3 * 10.0 / (2 * h * d**3), rel=1e-12)
+    ms = Material(E=E, nu=1 / 3, rho=2400, thickness=h, delta=d, dx=1e-3, G_c=1.0, plane="stress",
+                  calibration="continuum")
+    assert ms.c_n == pytest.approx(9 * E / (math.pi * h * d**3), rel=1e-12)
+    assert ms.k_t == pytest.approx(0.0, abs=1e-6 * ms.c_n)
+    bb = Material(E=E, nu=None, rho=2400, thickness=h, delta=d, dx=1e-3, G_c=1.0, model="bond_based")
+    assert bb.k_t == 0 and bb.c_n == pytest.approx(48 * E / (5 * math.pi * h * d**3), rel=1e-12)
+    # K_Ic -> G_c in plane strain
+    mk = Material(E=E, nu=nu, rho=2400, thickness=h, delta=d, dx=1e-3, K_Ic=0.8e6)
+    assert mk.Gc == pytest.approx(0.8e6**2 * (1 - nu**2) / E, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    "rule,m,expected",  # physics notes, section 4 (square, plane strain, continuum constants)
+    [("lt", 3, 0.367), ("le", 3, 0.356), ("le", 2, 0.333), ("le", 1.5, 0.354)],
+)
+def test_stability_limit_matches_notes(rule, m, expected):
+    assert nu_stable_max("square", 1e-3, m * 1e-3, rule, "strain", "continuum") == pytest.approx(expected, abs=0.004)
+
+
+def test_nu_beyond_limit_is_refused_before_any_step():
+    limit = nu_stable_max("square", 1e-3, 3e-3, "partial_area", "strain", "lattice")
+    assert 0.3 < limit < 0.4
+    with pytest.raises(MaterialError) as err:
+        build_specimen(scene(material__nu=round(limit + 0.01, 3)))
+    assert err.value.key == "nu" and f"{limit:.3f}" in str(err.value)
+
+
+def test_unstable_lattice_really_blows_up():
+    """The limit is physical: just above it, an explicit run grows without bound."""
+    spec = build_specimen(scene(geometry__shapes=PATCH, material__nu=0.3))
+    mat = spec.material
+    limit = mat.nu_stable_max()
+    bad = Material(E=mat.E, nu=min(limit + 0.03, 0.49), rho=mat.rho, thickness=mat.thickness, delta=mat.delta,
+                   dx=mat.dx, G_c=1.0, calibration="lattice", nu_check=False)
+    spec.material = bad
+    s = Solver(spec, 0.5 * bad.stable_dt())
+    s.set_displacement(1e-9 * np.random.default_rng(0).standard_normal((spec.n, 2)))
+    s.compute_forces()
+    s.step(3000, fail=False)
+    u = s.displacements()
+    assert not np.isfinite(u).all() or np.abs(u).max() > 1e-6
+
+
+def test_eq47_time_step_is_conservative():
+    for nu in (0.1, 0.3):
+        m = Material(E=30e9, nu=nu, rho=2400, thickness=1e-3, delta=3e-3, dx=1e-3, G_c=1.0)
+        assert m.stable_dt() < m.bloch_dt()
+        assert m.stable_dt() > 0.3 * m.bloch_dt()  # and not absurdly so
+
+
+@pytest.mark.parametrize("lattice", ["square", "hex"])
+def test_fracture_energy_of_a_straight_crack(lattice):
+    """sum of w_c V_i V_j (with the partial-volume factor) over bonds crossing a
+    straight line, per unit crack area, is G_c within 5 %, for any thickness h."""
+    ratios = []
+    for h in (1e-3, 2e-2):
+        spec = build_specimen(scene(geometry__shapes=[{"type": "rectangle", "x": [0, 0.06], "y": [0, 0.02]}],
+                                    material__thickness=h, lattice__type=lattice))
+        fam = spec.family
+        i, j = fam.rows(), fam.col
+        ys = np.unique(np.round(spec.x[:, 1], 9))
+        y0 = 0.5 * (ys[len(ys) // 2] + ys[len(ys) // 2 + 1])
+        xm = 0.5 * (spec.x[i, 0] + spec.x[j, 0])
+        cross = ((spec.x[i, 1] - y0) * (spec.x[j, 1] - y0) < 0) & (xm > 0.02) & (xm < 0.04) & (i < j)
+        energy = np.sum(spec.material.w_c * fam.beta[cross] * spec.vol[i[cross]] * spec.vol[j[cross]])
+        ratios.append(energy / (0.02 * h) / spec.material.Gc)
+    print(lattice, "G/G_c =", ratios)
+    assert abs(ratios[0] - 1) <= 0.05
+    assert ratios[1] == pytest.approx(ratios[0], rel=1e-12)
+
+
+def test_lattice_refuses_unknown_names():
+    with pytest.raises(ValueError):
+        lat.lattice_vectors("triangle", 1.0)
