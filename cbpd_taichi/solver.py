@@ -42,6 +42,32 @@ def _cross(a, b):
     return a[0] * b[1] - a[1] * b[0]
 
 
+@ti.func
+def _angle(cr, dt):
+    """atan2(cr, dt): for small angles (|cr| < 0.1 dt, the usual case) the series of
+    atan to t^15 (error < 1e-17), else the library atan2 (several times slower)."""
+    a = cr * 0.0
+    if dt > 0 and ti.abs(cr) < 0.1 * dt:
+        t = cr / dt
+        z = t * t
+        p = ((((((-z / 15 + 1 / 13) * z - 1 / 11) * z + 1 / 9) * z - 1 / 7) * z + 1 / 5) * z - 1 / 3) * z + 1
+        a = t * p
+    else:
+        a = ti.atan2(cr, dt)
+    return a
+
+
+@ti.func
+def _wrap1(a):
+    """Wrap an angle known to lie in (-3 pi, 3 pi) to (-pi, pi] without rounding."""
+    r = a
+    if r > PI:
+        r -= 2.0 * PI
+    elif r <= -PI:
+        r += 2.0 * PI
+    return r
+
+
 @ti.data_oriented
 class Solver:
     """Explicit velocity-Verlet solver for conjugated-bond peridynamics.
@@ -212,12 +238,14 @@ class Solver:
             xi_i = self.X[i]
             ui = self.u[i]
             psi = self.psi[i]
+            cs, sn = ti.cos(psi), ti.sin(psi)
             for b in range(self.row_ptr[i], self.row_ptr[i + 1]):
                 if self.state[b]:
                     j = self.col[b]
                     xi = self.X[j] - xi_i
                     y = xi + self.u[j] - ui
-                    d = _wrap(ti.atan2(_cross(xi, y), xi.dot(y)) - psi)
+                    yr = ti.Vector([cs * y[0] + sn * y[1], cs * y[1] - sn * y[0]])  # y turned by -psi
+                    d = _angle(_cross(xi, yr), xi.dot(yr))
                     self.phi[b] = d
                     w = self.wgt[b]
                     s0 += w
@@ -272,7 +300,7 @@ class Solver:
             q_p, q_j = self.q_alg[b], self.q_alg[rb]
         elif ti.static(self.model == "cbpd"):
             d_p = self.phi[b]
-            d_j = _wrap(d_p + self.psi[p] - self.psi[j])  # the same rotation in j's frame
+            d_j = _wrap1(d_p + _wrap1(self.psi[p] - self.psi[j]))  # the same rotation in j's frame
             g_pj = self.S0[p] * d_p - self.S1[p]
             g_jp = self.S0[j] * d_j - self.S1[j]
             q_p = self.S2[p] - 2 * d_p * self.S1[p] + d_p * d_p * self.S0[p]

@@ -1,0 +1,91 @@
+"""Command line: ``python -m cbpd_taichi <command> ...``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+
+def _calibrate(args) -> int:
+    from .material import Material, MaterialError
+
+    try:
+        m = Material(E=args.E, nu=args.nu, rho=args.rho, G_c=args.Gc, thickness=args.h or args.dx,
+                     delta=args.m * args.dx, dx=args.dx, lattice=args.lattice, family_rule=args.family,
+                     plane=args.plane, calibration=args.calibration, model=args.model)
+        eff = m.effective()
+        limit = m.nu_stable_max() if m.model == "cbpd" else None
+    except MaterialError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    out = {
+        "c_n": m.c_n, "k_t": m.k_t, "w_c": m.w_c, "G_c": m.Gc,
+        "nu_stable_min": -1.0, "nu_stable_max": limit,
+        "E_eff": eff["E_eff"], "nu_eff": eff["nu_eff"], "shear_anisotropy": eff["shear_anisotropy"],
+        "C11": eff["C11"], "C12": eff["C12"], "C44": eff["C44"],
+        "dt_stable": m.stable_dt(), "dt_bloch": m.bloch_dt(),
+        "units": {"c_n": "J/m^7", "k_t": "J/m^9", "w_c": "J/m^6", "G_c": "J/m^2", "E_eff": "Pa",
+                  "C11": "Pa", "C12": "Pa", "C44": "Pa", "dt_stable": "s", "dt_bloch": "s"},
+        "input": {"E": args.E, "nu": args.nu, "rho": args.rho, "G_c": args.Gc, "dx": args.dx, "m": args.m,
+                  "lattice": args.lattice, "family": args.family, "plane": args.plane,
+                  "calibration": args.calibration, "thickness": args.h or args.dx},
+    }
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(f"{m.model} material, plane {m.plane}, {m.lattice} lattice dx = {m.dx:g} m, m = {args.m:g} "
+          f"(delta = {m.delta:g} m), family {m.family_rule}, {m.calibration} calibration")
+    print(f"  c_n = {m.c_n:.6g} J/m^7   k_t = {m.k_t:.6g} J/m^9   w_c = {m.w_c:.6g} J/m^6")
+    if limit is not None:
+        print(f"  stable Poisson's ratio on this lattice: -1 < nu <= {limit:.4f}")
+    print(f"  measured on the lattice: E_eff = {eff['E_eff']:.6g} Pa ({eff['E_eff'] / m.E:.4f} E), "
+          f"nu_eff = {eff['nu_eff']:.4f}, C44/((C11-C12)/2) = {eff['shear_anisotropy']:.4f}")
+    print(f"  stable time step (Eq. 47 with bond-pair term) {out['dt_stable']:.4g} s "
+          f"(exact periodic-lattice limit {out['dt_bloch']:.4g} s)")
+    return 0
+
+
+def _bench(args) -> int:
+    from . import bench, init
+
+    init(args.arch, args.precision)
+    r = bench.run(steps=args.steps, with_algorithm1=not args.no_algorithm1)
+    print(json.dumps(r) if args.json else bench.format_table(r))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m cbpd_taichi",
+                                description="Conjugated-bond peridynamics (Zhou et al. 2017) in Taichi")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    c = sub.add_parser("calibrate", help="micro-constants, stable nu range and effective constants on a lattice")
+    c.add_argument("--E", type=float, required=True, help="Young's modulus [Pa]")
+    c.add_argument("--nu", type=float, required=True, help="Poisson's ratio [-]")
+    c.add_argument("--rho", type=float, default=2400.0, help="density [kg/m^3]")
+    c.add_argument("--Gc", type=float, default=1.0, help="critical energy release rate [J/m^2]")
+    c.add_argument("--dx", type=float, required=True, help="lattice spacing [m]")
+    c.add_argument("--m", type=float, default=3.0, help="horizon in spacings, delta = m dx")
+    c.add_argument("--h", type=float, default=None, help="thickness [m] (default dx)")
+    c.add_argument("--lattice", choices=["square", "hex"], default="square")
+    c.add_argument("--family", choices=["partial_area", "lt", "le"], default="partial_area")
+    c.add_argument("--plane", choices=["strain", "stress"], default="strain")
+    c.add_argument("--calibration", choices=["lattice", "continuum"], default="lattice")
+    c.add_argument("--model", choices=["cbpd", "bond_based"], default="cbpd")
+    c.add_argument("--json", action="store_true", help="print one JSON object")
+    c.set_defaults(func=_calibrate)
+
+    b = sub.add_parser("bench", help="time one step of the O(N), Algorithm-1 and bond-based kernels")
+    b.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    b.add_argument("--precision", default="f64", choices=["f64", "f32"])
+    b.add_argument("--steps", type=int, default=200)
+    b.add_argument("--no-algorithm1", action="store_true", help="skip the slow reference kernel")
+    b.add_argument("--json", action="store_true")
+    b.set_defaults(func=_bench)
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    return args.func(args)
