@@ -55,6 +55,96 @@ def _bench(args) -> int:
     return 0
 
 
+def _load_scene(args):
+    """Resolve, override and validate a scene; exit status 2 with the message on error."""
+    import yaml
+
+    from . import registry, schema
+
+    path = registry.resolve(args.scene)
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as e:
+        raise schema.SceneFileError(path, "(yaml)", f"not valid YAML: {e}", "fix the syntax at the line shown.") \
+            from None
+    if not isinstance(raw, dict):
+        raise schema.SceneFileError(path, "(top level)", "the file is not a YAML mapping",
+                                    "start from an example in scenes/.")
+    sets = list(args.set or [])
+    if args.t_end is not None:
+        sets.append(f"time.t_end={args.t_end}")
+    raw = schema.apply_overrides(raw, sets, path)
+    return path, schema.validate(raw, f"{path}" + (" (with --set overrides)" if sets else ""))
+
+
+def _scene(args) -> int:
+    from . import init, run
+    from .material import MaterialError
+    from .model import SceneError
+    from .schema import SceneFileError
+
+    try:
+        path, scene = _load_scene(args)
+        spec, dt, dt_stable = run.prepare(scene)
+        run_dir = run.make_run_dir(args.out, scene["name"], args.force)
+    except (SceneFileError, run.RunError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except (SceneError, MaterialError) as e:
+        key = getattr(e, "key", None) or "(scene)"
+        print(f"error: {path}: {key}: {e}", file=sys.stderr)
+        return 2
+    init(args.arch, args.precision)
+    renderer = None
+    if not args.no_render:
+        renderer = _make_render_hook(args, scene, spec)
+    if not args.quiet:
+        print(f"{scene['name']}: {spec.n} particles, {spec.family.n_bonds // 2} bonds, dt = {dt:.4g} s "
+              f"(stable {dt_stable:.4g} s), t_end = {scene['time']['t_end']:.4g} s -> {run_dir}")
+    r = run.Runner(scene, run_dir, spec=spec, dt=dt, dt_stable=dt_stable, quiet=args.quiet, render=renderer,
+                   arch=args.arch, precision=args.precision)
+    s = r.run()
+    if renderer is not None and hasattr(renderer, "finish"):
+        renderer.finish(r)
+    if not args.quiet:
+        _print_summary(s)
+    if s["status"] != "ok":
+        print(f"error: {s.get('message', 'the run failed')}", file=sys.stderr)
+        return 3
+    return 0
+
+
+def _print_summary(s):
+    def us(v):
+        return "-" if v is None else f"{v * 1e6:.1f} us"
+
+    print(f"status {s['status']}, {s['n_steps']} steps in {s['wall_time_s']:.1f} s wall; "
+          f"t_crack_init {us(s['t_crack_init'])}, max crack speed {s['crack_speed_max']:.0f} m/s, "
+          f"t_branch {us(s['t_branch'])}, fragments {s['n_fragments']}"
+          + ("" if s["energy_balance_error"] is None else f", energy balance error {s['energy_balance_error']:.2%}"))
+    if "residual_relative" in s:
+        print(f"ADR residual force norm {s['residual_force_norm']:.4g} N/m^3 "
+              f"({s['residual_relative']:.3g} of the reaction norm)")
+
+
+def _make_render_hook(args, scene, spec):
+    try:
+        from .frames import FrameWriter
+    except ImportError:
+        return None
+    return FrameWriter(scene, spec, renderer=getattr(args, "renderer", "auto"), quiet=args.quiet)
+
+
+def _list(args) -> int:
+    from . import registry
+
+    rows = registry.describe()
+    w = max((len(n) for n, _ in rows), default=4)
+    for name, desc in rows:
+        print(f"{name:<{w}}  {desc}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m cbpd_taichi",
                                 description="Conjugated-bond peridynamics (Zhou et al. 2017) in Taichi")
@@ -76,6 +166,21 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--json", action="store_true", help="print one JSON object")
     c.set_defaults(func=_calibrate)
 
+    s = sub.add_parser("scene", help="run a registered scene or a YAML file into a run folder")
+    s.add_argument("scene", help="scene name (see `list`) or path to a YAML file")
+    s.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a scene value (repeatable)")
+    s.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    s.add_argument("--precision", default="f64", choices=["f64", "f32"])
+    s.add_argument("--out", default=None, help="run folder (default out/<scene>-<timestamp>)")
+    s.add_argument("--force", action="store_true", help="allow a non-empty --out folder")
+    s.add_argument("--t-end", type=float, default=None, help="simulated end time [s] (overrides time.t_end)")
+    s.add_argument("--no-render", action="store_true", help="write no frames or GIF")
+    s.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
+    s.set_defaults(func=_scene)
+
+    ls = sub.add_parser("list", help="list the registered scenes")
+    ls.set_defaults(func=_list)
+
     b = sub.add_parser("bench", help="time one step of the O(N), Algorithm-1 and bond-based kernels")
     b.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
     b.add_argument("--precision", default="f64", choices=["f64", "f32"])
@@ -87,5 +192,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    from .schema import SceneFileError
+
     args = build_parser().parse_args(argv)
-    return args.func(args)
+    try:
+        return args.func(args)
+    except SceneFileError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2

@@ -184,6 +184,8 @@ class Material:
     K_Ic: float | None = None
     model: str = "cbpd"
     calibration: str = "lattice"
+    critical_energy: str = "corrected"
+    tension_only: bool = False  # break bonds only while stretched (s > 0)
     nu_check: bool = True
     c_n: float = field(init=False)
     k_t: float = field(init=False)
@@ -206,9 +208,14 @@ class Material:
             Mn, Mt = stiffness_parts(st, h)
             A = np.array([[Mn[0, 0], Mt[0, 0]], [Mn[0, 1], Mt[0, 1]]])
             self.c_n, self.k_t = (float(v) for v in np.linalg.solve(A, [lam + 2 * mu, lam]))
-        # continuum integral of the bonds crossing a straight crack (notes sec. 5); on the
-        # lattice it is within 4 % (tests/test_fracture_energy.py measures it)
-        self.w_c = 3.0 * self.Gc / (2.0 * h * d**3)
+        if self.critical_energy == "paper_eq41":
+            # the paper's Eq. 41, a 3D integral: in 2D the fracture energy it gives is
+            # G_eff = 8 h / (3 pi delta) G_c, so results depend on the thickness h
+            self.w_c = 4.0 * self.Gc / (math.pi * d**4)
+        else:
+            # continuum integral of the bonds crossing a straight crack (notes sec. 5); on
+            # the lattice it is within 4 % (tests/test_material.py measures it)
+            self.w_c = 3.0 * self.Gc / (2.0 * h * d**3)
         if self.model == "cbpd" and self.k_t < 0 and self.nu_check:
             limit = self.nu_stable_max()
             if self.nu > limit:
@@ -229,6 +236,8 @@ class Material:
             bad("model", f"must be one of {MODELS}, got {self.model!r}")
         if self.plane not in PLANES:
             bad("plane", f"must be 'strain' or 'stress', got {self.plane!r}")
+        if self.critical_energy not in ("corrected", "paper_eq41"):
+            bad("critical_energy", f"must be 'corrected' or 'paper_eq41', got {self.critical_energy!r}")
         if self.calibration not in CALIBRATIONS:
             bad("calibration", f"must be one of {CALIBRATIONS}, got {self.calibration!r}")
         for key in ("E", "rho", "thickness", "delta", "dx"):
@@ -287,6 +296,12 @@ class Material:
         ev = np.linalg.eigvalsh(dynamical_matrix(self.c_n, self.k_t, st, self.thickness,
                                                  brillouin_samples(self.lattice, self.dx, n_k)))
         return math.sqrt(2 * self.rho / float(ev[:, 1].max()))
+
+    @property
+    def G_effective(self) -> float:
+        """Fracture energy the lattice actually stores per crack area [J/m^2]
+        (continuum integral): G_c with the corrected w_c, 8h/(3 pi delta) G_c with Eq. 41."""
+        return self.w_c * self.thickness * 2.0 * self.delta**3 / 3.0
 
     def summary(self) -> dict:
         d = {k: v for k, v in asdict(self).items()}

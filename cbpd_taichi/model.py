@@ -162,6 +162,7 @@ def build_specimen(scene: dict) -> Specimen:
         E=mat["E"], nu=mat.get("nu"), rho=mat["rho"], thickness=h, delta=delta, dx=dx, lattice=kind,
         family_rule=rule, plane=mat.get("plane", "strain"), G_c=mat.get("G_c"), K_Ic=mat.get("K_Ic"),
         model=mat.get("model", "cbpd"), calibration=mat.get("calibration", "lattice"),
+        critical_energy=mat.get("critical_energy", "corrected"), tension_only=mat.get("tension_only", False),
     )
     geo = scene["geometry"]
     body = make_geometry(geo["shapes"])

@@ -101,6 +101,7 @@ class Solver:
         self.c_n = float(mat.c_n)
         self.k_t = 0.0 if self.model == "bond_based" else float(mat.k_t)
         self.w_c = float(mat.w_c)
+        self.tension_only = bool(getattr(mat, "tension_only", False))
         self.rho = float(mat.rho)
         r = self.real
         vec = ti.types.vector(2, r)
@@ -135,6 +136,9 @@ class Solver:
         ng = max(len(spec.groups), 1)
         self.gtype = ti.field(ti.i32, ng)
         self.gpar = ti.Vector.field(4, r, ng)  # t1, tau, centre x, centre y
+        self.lam = ti.field(r, n)  # ADR fictitious density per unit volume / dt^2
+        self.fcur = ti.Vector.field(2, r, n)
+        self.fold = ti.Vector.field(2, r, n)
         if self.model == "algorithm1":
             self.g_alg = ti.field(r, max(nb, 1))
             self.q_alg = ti.field(r, max(nb, 1))
@@ -220,8 +224,8 @@ class Solver:
                 m = self.vmask[i]
                 vset = self.vamp[i] * self._fac(g, t_half)
                 vnew = (1 - m) * vi + m * vset
-                # work done by the constraint: kinetic energy it adds
-                self.work[i] += 0.5 * self.rho * self.vol[i] * (vnew.norm_sqr() - vi.norm_sqr())
+                # work done by the constraint: its impulse times the prescribed velocity
+                self.work[i] += self.rho * self.vol[i] * (vnew - vi).dot(vset * m)
                 vi = vnew
             self.v[i] = vi
             self.u[i] += dt * vi
@@ -341,7 +345,10 @@ class Solver:
                 f += w * fb
                 e_str += 0.25 * cn * L * s * s * w
                 if ti.static(fail):
-                    if e_bond > self.w_c and self.breakable[p] and self.breakable[j]:
+                    crit = e_bond > self.w_c
+                    if ti.static(self.tension_only):
+                        crit = crit and s > 0
+                    if crit and self.breakable[p] and self.breakable[j]:
                         self.state[b] = ti.u8(0)
                         e_diss += 0.25 * cn * L * s * s * w
                         if ti.static(self.model == "cbpd"):
@@ -354,10 +361,11 @@ class Solver:
             a_old = s0 * s2 - s1 * s1
             e_str += 0.5 * kt * a_old
             if ti.static(fail):
-                s0 -= b0s0
-                s1 -= b0s1
-                s2 -= b0s2
-                e_diss += 0.5 * kt * (a_old - (s0 * s2 - s1 * s1))
+                if b0s0 > 0:
+                    s0 -= b0s0
+                    s1 -= b0s1
+                    s2 -= b0s2
+                    e_diss += 0.5 * kt * (a_old - (s0 * s2 - s1 * s1))
         elif ti.static(self.model == "algorithm1"):
             a2 = ti.cast(0.0, self.real)
             for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
@@ -398,10 +406,38 @@ class Solver:
             g = self.vgroup[p]
             if g >= 0:
                 m = self.vmask[p]
-                vnew = (1 - m) * vi + m * self.vamp[p] * self._fac(g, t_new)
-                self.work[p] += 0.5 * self.rho * self.vol[p] * (vnew.norm_sqr() - vi.norm_sqr())
+                vset = self.vamp[p] * self._fac(g, t_new) * m
+                vnew = (1 - m) * vi + vset
+                self.work[p] += self.rho * self.vol[p] * (vnew - vi).dot(vset)
                 vi = vnew
             self.v[p] = vi
+
+    @ti.kernel
+    def _bond_ratio(self):
+        """Largest bond energy / w_c over the intact breakable bonds of each particle."""
+        for p in range(self.n):
+            best = ti.cast(0.0, self.real)
+            xp = self.X[p]
+            up = self.u[p]
+            for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
+                j = self.col[b]
+                if self.state[b] and self.breakable[p] and self.breakable[j]:
+                    xi = self.X[j] - xp
+                    y = xi + self.u[j] - up
+                    L = xi.norm()
+                    s = (y.norm() - L) / L
+                    e_bond = 0.5 * self.c_n * s * s * L
+                    if ti.static(self.model != "bond_based"):
+                        _, _, q_p, q_j = self._bond_terms(p, b, j)
+                        e_bond += 0.25 * self.k_t * (q_p + q_j)
+                    best = ti.max(best, e_bond / self.w_c)
+            self.damage_f[p] = best
+
+    def bond_energy_ratio(self) -> np.ndarray:
+        """Per particle, the largest w_bond / w_c of its intact bonds (1 = about to break)."""
+        self.geometry_pass()
+        self._bond_ratio()
+        return self.damage_f.to_numpy()
 
     @ti.kernel
     def _damage(self):
@@ -426,6 +462,106 @@ class Solver:
         for b in range(self.n_bonds):
             out[4] += ti.cast(self.state[b] == 0, ti.f64)
         return out
+
+    # ------------------------------------------------------------------ ADR
+    @ti.kernel
+    def _adr_lambda(self):
+        """Fictitious density of adaptive dynamic relaxation (Kilic & Madenci 2010):
+        lambda_i / dt^2 = sum_j w_ij (c_n/|xi| + 2|k_t| S0_i/|xi|^2), a bound on the
+        row sum of the stiffness (cf. paper Eq. 47)."""
+        for i in range(self.n):
+            acc = ti.cast(0.0, self.real)
+            for b in range(self.row_ptr[i], self.row_ptr[i + 1]):
+                L = (self.X[self.col[b]] - self.X[i]).norm()
+                acc += self.wgt[b] * (self.c_n / L + 2.0 * ti.abs(self.k_t) * self.S0[i] / (L * L))
+            self.lam[i] = acc
+
+    @ti.kernel
+    def _adr_force(self, t: ti.f64):
+        for p in range(self.n):
+            f, e_str, _ = self._internal(p, False)
+            self.W[p] = e_str
+            self.fcur[p] = f + self._body_force(p, t)
+
+    @ti.kernel
+    def _adr_damping(self, dt: ti.f64) -> ti.types.vector(2, ti.f64):
+        """Numerator u.K.u (local diagonal stiffness from the force change) and u.u."""
+        out = ti.Vector([0.0, 0.0], ti.f64)
+        for i in range(self.n):
+            free = ti.Vector([1.0, 1.0], self.real)
+            if self.vgroup[i] >= 0:
+                free = 1 - self.vmask[i]
+            for c in ti.static(range(2)):
+                vi = self.v[i][c]
+                if free[c] > 0 and vi != 0:
+                    k = -(self.fcur[i][c] - self.fold[i][c]) / (self.lam[i] * dt * vi)
+                    out[0] += ti.cast(self.u[i][c] * k * self.u[i][c], ti.f64)
+                out[1] += ti.cast(free[c] * self.u[i][c] * self.u[i][c], ti.f64)
+        return out
+
+    @ti.kernel
+    def _adr_update(self, dt: ti.f64, c: ti.f64, first: ti.i32, t_half: ti.f64):
+        for i in range(self.n):
+            F = self.fcur[i]
+            lam = self.lam[i]
+            vi = ti.Vector([0.0, 0.0], self.real)
+            if first:
+                vi = 0.5 * F / lam
+            else:
+                vi = ((2.0 - c * dt) * self.v[i] + 2.0 * F / lam) / (2.0 + c * dt)
+            g = self.vgroup[i]
+            if g >= 0:
+                m = self.vmask[i]
+                vi = (1 - m) * vi + m * self.vamp[i] * self._fac(g, t_half)
+            self.v[i] = vi
+            self.u[i] += dt * vi
+            self.fold[i] = F
+
+    @ti.kernel
+    def _residual(self) -> ti.types.vector(2, ti.f64):
+        """(sum |F|^2 over free components, sum |F|^2 over constrained ones) [N^2/m^6]."""
+        out = ti.Vector([0.0, 0.0], ti.f64)
+        for i in range(self.n):
+            free = ti.Vector([1.0, 1.0], self.real)
+            if self.vgroup[i] >= 0:
+                free = 1 - self.vmask[i]
+            for c in ti.static(range(2)):
+                f2 = ti.cast(self.fcur[i][c] * self.fcur[i][c], ti.f64)
+                out[0] += free[c] * f2
+                out[1] += (1 - free[c]) * f2
+        return out
+
+    def adr_step(self, n: int = 1):
+        """``n`` steps of adaptive dynamic relaxation with fictitious step ``dt``
+        (quasi-static equilibrium; the prescribed velocities act as displacement
+        rates per unit fictitious time). No bond failure."""
+        dt = self.dt
+        if not getattr(self, "_adr_ready", False):
+            self._sums()
+            self._adr_lambda()
+            self.v.fill(0)
+            self._adr_ready = True
+            self._adr_first = True
+        for _ in range(n):
+            self.geometry_pass()
+            self._adr_force(self.t)
+            c = 0.0
+            if not self._adr_first:
+                num, den = self._adr_damping(dt)
+                c = 2.0 * math.sqrt(num / den) if den > 0 and num > 0 else 0.0
+                c = min(c, 1.9 / dt)
+            self._adr_update(dt, c, int(self._adr_first), self.t + 0.5 * dt)
+            self._adr_first = False
+            self.t += dt
+            self.n_steps += 1
+
+    def residual(self) -> dict:
+        """Force residual of the current state: norms over free and constrained DOFs."""
+        self.geometry_pass()
+        self._adr_force(self.t)
+        r = self._residual()
+        free, cons = math.sqrt(r[0]), math.sqrt(r[1])
+        return {"free": free, "constrained": cons, "relative": free / cons if cons > 0 else float("nan")}
 
     # ------------------------------------------------------------------ public
     def geometry_pass(self):

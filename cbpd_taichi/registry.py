@@ -1,0 +1,64 @@
+"""Scene registry: scenes are discovered from ``scenes/<name>.yaml``.
+
+Installed (``pip install .``) the files ship inside the package as
+``cbpd_taichi.scenes``; in a source checkout they are read from ``scenes/``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+
+from .schema import SceneFileError
+
+
+def scenes_dir() -> Path:
+    here = Path(__file__).resolve().parent
+    src = here.parent / "scenes"
+    if src.is_dir() and any(src.glob("*.yaml")):
+        return src
+    try:
+        from importlib.resources import files
+
+        p = Path(str(files("cbpd_taichi.scenes")))
+        if p.is_dir():
+            return p
+    except (ModuleNotFoundError, TypeError):
+        pass
+    return src
+
+
+def available() -> dict[str, Path]:
+    return {p.stem: p for p in sorted(scenes_dir().glob("*.yaml"))}
+
+
+def describe() -> list[tuple[str, str]]:
+    out = []
+    for name, path in available().items():
+        try:
+            desc = (yaml.safe_load(path.read_text()) or {}).get("description", "")
+        except yaml.YAMLError:
+            desc = "(unreadable YAML)"
+        out.append((name, str(desc).strip().splitlines()[0] if desc else ""))
+    return out
+
+
+def resolve(name_or_path: str) -> Path:
+    """The YAML file of a registered scene name or a path to a YAML file."""
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml") or p.exists():
+        if not p.is_file():
+            raise SceneFileError(p, "(file)", "no such scene file.", "check the path, or give a registered name "
+                                 f"({', '.join(available())}).")
+        return p
+    scenes = available()
+    if name_or_path not in scenes:
+        import difflib
+
+        close = difflib.get_close_matches(name_or_path, list(scenes), 1)
+        hint = f"did you mean {close[0]!r}? " if close else ""
+        raise SceneFileError(name_or_path, "(scene)", "unknown scene name.",
+                             f"{hint}Choose one of: {', '.join(scenes)} (python -m cbpd_taichi list), "
+                             "or give a path to a YAML file.")
+    return scenes[name_or_path]

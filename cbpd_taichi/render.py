@@ -1,0 +1,765 @@
+"""Rendering of particle fields to images, GIFs and MP4s.
+
+Two back ends draw the particles; the overlay (colour bar, tick labels, time
+label) is drawn afterwards in numpy with a built-in 5x7 bitmap font, so it is
+identical on both:
+
+* ``raster``: a pure-Taichi rasteriser (fields allocated once per
+  :class:`Renderer`); every particle is splatted as a filled disc by one flat
+  parallel loop over (particle, pixel of its bounding square).  Where discs
+  overlap, the pixel takes the colour of the particle whose centre is nearest
+  (ties: the higher index), so the output is deterministic on any arch.  (Flat
+  on purpose: nested serial loops with atomics inside a parallel loop lost
+  iterations on Taichi 1.7's Vulkan back end.)
+* ``ggui``: Taichi's GGUI (``ti.ui.Window(..., show_window=False)``) draws the
+  discs with ``canvas.circles`` offscreen; needs Vulkan.  Overlaps follow the
+  drawing order (later particles on top), so pixels at disc edges may differ
+  from the raster back end.  At most one GGUI window exists per process (two
+  live windows crash Taichi 1.7 at exit): renderers of one size share it.
+
+``ti.init`` must have been called by the caller; this module never calls it.
+
+Image conventions: :meth:`Renderer.frame` returns ``(H, W, 3)`` uint8, row 0 at
+the top, with +y of the specimen pointing up.  Internally both back ends work in
+"pixel units, y up": pixel ``(ix, iy)`` covers ``[ix, ix+1] x [iy, iy+1]``
+with ``iy = 0`` the bottom row.
+"""
+
+import contextlib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import taichi as ti
+
+FIELDS = {  # name -> (label for the colour bar, units)
+    "damage": ("damage", "-"),
+    "energy": ("strain-energy density (log10)", "J/m^3"),
+    "displacement": ("|u|", "m"),
+    "ux": ("u_x", "m"),
+    "uy": ("u_y", "m"),
+    "velocity": ("|v|", "m/s"),
+}
+
+BACKENDS = ("auto", "raster", "ggui")
+
+# --------------------------------------------------------------------------- colour maps
+
+# blue -> cyan -> yellow -> red, like the damage maps of the paper (0 blue, 1 red)
+_CMAPS = {
+    "damage": (
+        np.array([0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0]),
+        np.array([[0, 0, 255], [0, 255, 255], [255, 255, 0], [255, 0, 0]], dtype=float),
+    ),
+    "gray": (np.array([0.0, 1.0]), np.array([[0, 0, 0], [255, 255, 255]], dtype=float)),
+}
+NAN_COLOR = (128, 128, 128)
+
+
+def colormap(values: np.ndarray, vmin: float, vmax: float, name: str = "damage") -> np.ndarray:
+    """(n,) floats -> (n, 3) uint8 RGB.
+
+    ``'damage'``: piecewise-linear blue (vmin) -> cyan -> yellow -> red (vmax);
+    ``'gray'``: black -> white.  Values are clipped to ``[vmin, vmax]``; NaN maps
+    to grey (128, 128, 128).  If ``vmax <= vmin`` every finite value maps to the
+    vmin colour.  Pure numpy, deterministic.
+    """
+    if name not in _CMAPS:
+        raise ValueError(f"unknown colour map {name!r}; choose one of {tuple(_CMAPS)}")
+    knots, rgb = _CMAPS[name]
+    v = np.asarray(values, dtype=float).reshape(-1)
+    span = float(vmax) - float(vmin)
+    with np.errstate(invalid="ignore"):
+        s = (v - float(vmin)) / span if span > 0 else np.zeros_like(v)
+    nan = np.isnan(s)
+    s = np.clip(np.where(nan, 0.0, s), 0.0, 1.0)
+    out = np.empty((v.size, 3), dtype=np.uint8)
+    for c in range(3):
+        out[:, c] = np.rint(np.interp(s, knots, rgb[:, c])).astype(np.uint8)
+    out[nan] = NAN_COLOR
+    return out
+
+
+def deformed(positions_ref: np.ndarray, u: np.ndarray, magnification: float = 1.0) -> np.ndarray:
+    """Positions to draw: ``X + magnification * u`` (both (n, 2), metres)."""
+    return np.asarray(positions_ref, dtype=float) + float(magnification) * np.asarray(u, dtype=float)
+
+
+# --------------------------------------------------------------------------- bitmap font
+
+_GLYPH_W, _GLYPH_H, _ADVANCE = 5, 9, 6  # 5x7 glyphs (+2 rows for descenders), 1 px spacing
+
+# fmt: off
+_FONT_ROWS = {
+    " ": [],
+    "0": [".###.", "#...#", "#..##", "#.#.#", "##..#", "#...#", ".###."],
+    "1": ["..#..", ".##..", "..#..", "..#..", "..#..", "..#..", ".###."],
+    "2": [".###.", "#...#", "....#", "...#.", "..#..", ".#...", "#####"],
+    "3": ["#####", "...#.", "..#..", "...#.", "....#", "#...#", ".###."],
+    "4": ["...#.", "..##.", ".#.#.", "#..#.", "#####", "...#.", "...#."],
+    "5": ["#####", "#....", "####.", "....#", "....#", "#...#", ".###."],
+    "6": ["..##.", ".#...", "#....", "####.", "#...#", "#...#", ".###."],
+    "7": ["#####", "....#", "...#.", "..#..", ".#...", ".#...", ".#..."],
+    "8": [".###.", "#...#", "#...#", ".###.", "#...#", "#...#", ".###."],
+    "9": [".###.", "#...#", "#...#", ".####", "....#", "...#.", ".##.."],
+    "A": [".###.", "#...#", "#...#", "#####", "#...#", "#...#", "#...#"],
+    "B": ["####.", "#...#", "#...#", "####.", "#...#", "#...#", "####."],
+    "C": [".###.", "#...#", "#....", "#....", "#....", "#...#", ".###."],
+    "D": ["###..", "#..#.", "#...#", "#...#", "#...#", "#..#.", "###.."],
+    "E": ["#####", "#....", "#....", "####.", "#....", "#....", "#####"],
+    "F": ["#####", "#....", "#....", "####.", "#....", "#....", "#...."],
+    "G": [".###.", "#...#", "#....", "#.###", "#...#", "#...#", ".####"],
+    "H": ["#...#", "#...#", "#...#", "#####", "#...#", "#...#", "#...#"],
+    "I": [".###.", "..#..", "..#..", "..#..", "..#..", "..#..", ".###."],
+    "J": ["..###", "...#.", "...#.", "...#.", "...#.", "#..#.", ".##.."],
+    "K": ["#...#", "#..#.", "#.#..", "##...", "#.#..", "#..#.", "#...#"],
+    "L": ["#....", "#....", "#....", "#....", "#....", "#....", "#####"],
+    "M": ["#...#", "##.##", "#.#.#", "#.#.#", "#...#", "#...#", "#...#"],
+    "N": ["#...#", "#...#", "##..#", "#.#.#", "#..##", "#...#", "#...#"],
+    "O": [".###.", "#...#", "#...#", "#...#", "#...#", "#...#", ".###."],
+    "P": ["####.", "#...#", "#...#", "####.", "#....", "#....", "#...."],
+    "Q": [".###.", "#...#", "#...#", "#...#", "#.#.#", "#..#.", ".##.#"],
+    "R": ["####.", "#...#", "#...#", "####.", "#.#..", "#..#.", "#...#"],
+    "S": [".####", "#....", "#....", ".###.", "....#", "....#", "####."],
+    "T": ["#####", "..#..", "..#..", "..#..", "..#..", "..#..", "..#.."],
+    "U": ["#...#", "#...#", "#...#", "#...#", "#...#", "#...#", ".###."],
+    "V": ["#...#", "#...#", "#...#", "#...#", "#...#", ".#.#.", "..#.."],
+    "W": ["#...#", "#...#", "#...#", "#.#.#", "#.#.#", "#.#.#", ".#.#."],
+    "X": ["#...#", "#...#", ".#.#.", "..#..", ".#.#.", "#...#", "#...#"],
+    "Y": ["#...#", "#...#", ".#.#.", "..#..", "..#..", "..#..", "..#.."],
+    "Z": ["#####", "....#", "...#.", "..#..", ".#...", "#....", "#####"],
+    "a": [".....", ".....", ".###.", "....#", ".####", "#...#", ".####"],
+    "b": ["#....", "#....", "#.##.", "##..#", "#...#", "#...#", "####."],
+    "c": [".....", ".....", ".###.", "#....", "#....", "#...#", ".###."],
+    "d": ["....#", "....#", ".##.#", "#..##", "#...#", "#...#", ".####"],
+    "e": [".....", ".....", ".###.", "#...#", "#####", "#....", ".###."],
+    "f": ["..##.", ".#..#", ".#...", "###..", ".#...", ".#...", ".#..."],
+    "g": [".....", ".....", ".####", "#...#", "#...#", "#...#", ".####", "....#", ".###."],
+    "h": ["#....", "#....", "#.##.", "##..#", "#...#", "#...#", "#...#"],
+    "i": ["..#..", ".....", ".##..", "..#..", "..#..", "..#..", ".###."],
+    "j": ["...#.", ".....", "..##.", "...#.", "...#.", "...#.", "...#.", "#..#.", ".##.."],
+    "k": ["#....", "#....", "#..#.", "#.#..", "##...", "#.#..", "#..#."],
+    "l": [".##..", "..#..", "..#..", "..#..", "..#..", "..#..", ".###."],
+    "m": [".....", ".....", "##.#.", "#.#.#", "#.#.#", "#.#.#", "#.#.#"],
+    "n": [".....", ".....", "#.##.", "##..#", "#...#", "#...#", "#...#"],
+    "o": [".....", ".....", ".###.", "#...#", "#...#", "#...#", ".###."],
+    "p": [".....", ".....", "####.", "#...#", "#...#", "#...#", "####.", "#....", "#...."],
+    "q": [".....", ".....", ".####", "#...#", "#...#", "#...#", ".####", "....#", "....#"],
+    "r": [".....", ".....", "#.##.", "##..#", "#....", "#....", "#...."],
+    "s": [".....", ".....", ".####", "#....", ".###.", "....#", "####."],
+    "t": [".#...", ".#...", "###..", ".#...", ".#...", ".#..#", "..##."],
+    "u": [".....", ".....", "#...#", "#...#", "#...#", "#..##", ".##.#"],
+    "v": [".....", ".....", "#...#", "#...#", "#...#", ".#.#.", "..#.."],
+    "w": [".....", ".....", "#...#", "#...#", "#.#.#", "#.#.#", ".#.#."],
+    "x": [".....", ".....", "#...#", ".#.#.", "..#..", ".#.#.", "#...#"],
+    "y": [".....", ".....", "#...#", "#...#", "#...#", "#...#", ".####", "....#", ".###."],
+    "z": [".....", ".....", "#####", "...#.", "..#..", ".#...", "#####"],
+    ".": [".....", ".....", ".....", ".....", ".....", ".##..", ".##.."],
+    ",": [".....", ".....", ".....", ".....", ".....", ".##..", "..#..", ".#..."],
+    ":": [".....", ".##..", ".##..", ".....", ".##..", ".##..", "....."],
+    "=": [".....", ".....", "#####", ".....", "#####", ".....", "....."],
+    "-": [".....", ".....", ".....", "#####", ".....", ".....", "....."],
+    "+": [".....", "..#..", "..#..", "#####", "..#..", "..#..", "....."],
+    "/": [".....", "....#", "...#.", "..#..", ".#...", "#....", "....."],
+    "^": ["..#..", ".#.#.", "#...#", ".....", ".....", ".....", "....."],
+    "(": ["...#.", "..#..", ".#...", ".#...", ".#...", "..#..", "...#."],
+    ")": [".#...", "..#..", "...#.", "...#.", "...#.", "..#..", ".#..."],
+    "[": [".###.", ".#...", ".#...", ".#...", ".#...", ".#...", ".###."],
+    "]": [".###.", "...#.", "...#.", "...#.", "...#.", "...#.", ".###."],
+    "|": ["..#..", "..#..", "..#..", "..#..", "..#..", "..#..", "..#..", "..#.."],
+    "_": [".....", ".....", ".....", ".....", ".....", ".....", ".....", "#####"],
+    "%": ["##...", "##..#", "...#.", "..#..", ".#...", "#..##", "...##"],
+    "*": [".....", "..#..", "#.#.#", ".###.", "#.#.#", "..#..", "....."],
+    "?": [".###.", "#...#", "....#", "...#.", "..#..", ".....", "..#.."],
+}
+# fmt: on
+
+
+def _glyph_bitmaps():
+    out = {}
+    for ch, rows in _FONT_ROWS.items():
+        g = np.zeros((_GLYPH_H, _GLYPH_W), dtype=bool)
+        for r, row in enumerate(rows):
+            g[r] = [c == "#" for c in row]
+        out[ch] = g
+    return out
+
+
+_GLYPHS = _glyph_bitmaps()
+
+
+def text_bitmap(text: str, scale: int = 1) -> np.ndarray:
+    """Boolean mask (rows, cols) of ``text`` in the built-in font, magnified ``scale`` times.
+
+    Unknown characters are drawn as '?'.  Height is 9*scale; width 6*len-1 (times scale).
+    """
+    n = len(text)
+    if n == 0:
+        return np.zeros((_GLYPH_H * scale, 0), dtype=bool)
+    m = np.zeros((_GLYPH_H, _ADVANCE * n - 1), dtype=bool)
+    for k, ch in enumerate(text):
+        m[:, k * _ADVANCE : k * _ADVANCE + _GLYPH_W] = _GLYPHS.get(ch, _GLYPHS["?"])
+    if scale > 1:
+        m = np.repeat(np.repeat(m, scale, axis=0), scale, axis=1)
+    return m
+
+
+def _blit(img: np.ndarray, mask: np.ndarray, row: int, col: int, color) -> None:
+    """Paint ``mask`` (bool) onto ``img`` (H, W, 3) with top-left at (row, col), clipped."""
+    H, W = img.shape[:2]
+    h, w = mask.shape
+    r0, c0 = max(row, 0), max(col, 0)
+    r1, c1 = min(row + h, H), min(col + w, W)
+    if r0 >= r1 or c0 >= c1:
+        return
+    sub = mask[r0 - row : r1 - row, c0 - col : c1 - col]
+    img[r0:r1, c0:c1][sub] = color
+
+
+def format_tick(v: float) -> str:
+    """Compact number for tick labels (at most 9 characters, e.g. '0.5', '1234', '-1.2e-5')."""
+    if not math.isfinite(v):
+        return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")
+    if v == 0:
+        return "0"
+    a = abs(v)
+    if 1e-2 <= a < 1e4:
+        s = f"{v:.3g}"
+        if "e" not in s:
+            return s
+        return f"{v:.0f}"
+    mant, exp = f"{v:.2e}".split("e")
+    mant = mant.rstrip("0").rstrip(".")
+    return f"{mant}e{int(exp)}"
+
+
+# --------------------------------------------------------------------------- Taichi rasteriser
+
+_INT_MAX = 2147483647
+
+
+@ti.kernel
+def _raster_clear(dist: ti.template(), owner: ti.template()):
+    for I in ti.grouped(dist):
+        dist[I] = _INT_MAX
+        owner[I] = -1
+
+
+@ti.kernel
+def _raster_discs(
+    pos: ti.types.ndarray(dtype=ti.f32, ndim=2),
+    offset: ti.i32,
+    count: ti.i32,
+    r: ti.f32,
+    box: ti.i32,
+    phase: ti.i32,
+    dist: ti.template(),
+    owner: ti.template(),
+):
+    """One parallel loop over (particle, pixel of its box x box bounding square), no
+    inner loops.  phase 0: nearest squared distance per pixel (the bit patterns of
+    non-negative f32 order like the numbers); phase 1: among the particles at that
+    distance the highest index wins.  Both phases run this same code, so ``d2`` is
+    bit-identical between them."""
+    W, H = dist.shape[0], dist.shape[1]
+    r2 = r * r
+    half = ti.f32(0.5)
+    for k, q in ti.ndrange(count, box * box):
+        p = offset + k
+        px, py = pos[p, 0], pos[p, 1]
+        ix = ti.cast(ti.floor(px - r), ti.i32) + q % box
+        iy = ti.cast(ti.floor(py - r), ti.i32) + q // box
+        if 0 <= ix < W and 0 <= iy < H:
+            ddx = ti.cast(ix, ti.f32) + half - px
+            ddy = ti.cast(iy, ti.f32) + half - py
+            d2 = ddx * ddx + ddy * ddy
+            if d2 <= r2:
+                key = ti.bit_cast(d2, ti.i32)
+                if phase == 0:
+                    ti.atomic_min(dist[ix, iy], key)
+                elif key == dist[ix, iy]:
+                    ti.atomic_max(owner[ix, iy], p)
+
+
+@ti.kernel
+def _raster_colour(
+    col: ti.types.ndarray(dtype=ti.f32, ndim=2),
+    bg0: ti.f32,
+    bg1: ti.f32,
+    bg2: ti.f32,
+    owner: ti.template(),
+    img: ti.template(),
+):
+    for ix, iy in owner:
+        o = owner[ix, iy]
+        if o < 0:
+            img[ix, iy] = ti.Vector([bg0, bg1, bg2])
+        else:
+            img[ix, iy] = ti.Vector([col[o, 0], col[o, 1], col[o, 2]])
+
+
+# --------------------------------------------------------------------------- GGUI window (one per process)
+
+# Two live ti.ui.Window objects crash the process at exit (Taichi 1.7), so at most one
+# exists: renderers of the same size share it, another size replaces it.
+_WINDOW = {"window": None, "size": None, "atexit": False}
+_GGUI_FAILURE: list[str] = []  # reason of the first failed attempt (Vulkan does not appear later)
+
+
+@contextlib.contextmanager
+def _quiet_taichi():
+    """Silence Taichi warnings (GGUI's staging kernels warn about f64 -> f32 under default_fp=f64)."""
+    from taichi import _logging
+
+    levels = ("trace", "debug", "info", "warn", "error", "critical")
+    current = next((lv for lv in levels if _logging.is_logging_effective(lv)), "info")
+    if current in ("error", "critical"):
+        yield
+        return
+    ti.set_logging_level(ti.ERROR)
+    try:
+        yield
+    finally:
+        ti.set_logging_level(current)
+
+
+def _acquire_window(size):
+    size = (int(size[0]), int(size[1]))
+    if _WINDOW["window"] is not None and _WINDOW["size"] == size:
+        return _WINDOW["window"]
+    if _GGUI_FAILURE:
+        raise RuntimeError(_GGUI_FAILURE[0])
+    _release_window()
+    try:
+        with _quiet_taichi():
+            win = ti.ui.Window("cbpd", size, show_window=False)
+    except Exception as exc:  # no Vulkan, no GGUI in this build, ...
+        _GGUI_FAILURE.append(f"{type(exc).__name__}: {exc}")
+        raise RuntimeError(_GGUI_FAILURE[0]) from exc
+    if not _WINDOW["atexit"]:
+        import atexit
+
+        atexit.register(_release_window)  # runs before Taichi's own exit handlers
+        _WINDOW["atexit"] = True
+    _WINDOW.update(window=win, size=size)
+    return win
+
+
+def _release_window():
+    """Destroy the live window.  Dear ImGui writes 'imgui.ini' into the current directory
+    when its context goes away, so that happens in a scratch directory, not the caller's."""
+    win = _WINDOW["window"]
+    _WINDOW.update(window=None, size=None)
+    if win is None:
+        return
+    import os
+    import tempfile
+
+    cwd = os.getcwd()
+    with tempfile.TemporaryDirectory(prefix="cbpd_ggui_") as scratch:
+        os.chdir(scratch)
+        try:
+            win.destroy()
+        finally:
+            os.chdir(cwd)
+
+
+# --------------------------------------------------------------------------- renderer
+
+
+@dataclass(frozen=True)
+class View:
+    """World -> pixel mapping of one frame.
+
+    ``col = ox + (x - xmin) * scale``, ``row_up = oy + (y - ymin) * scale`` in pixel units
+    with y up (image row = H - row_up); ``plot`` = (x0, y0, x1, y1) pixel rectangle (y up)
+    the specimen is letterboxed into; ``radius`` = particle radius [px].
+    """
+
+    bounds: tuple
+    scale: float
+    ox: float
+    oy: float
+    plot: tuple
+    radius: float
+    size: tuple
+
+    def to_pixel(self, points) -> np.ndarray:
+        """(n, 2) world points [m] -> (n, 2) float image coordinates (col, row), row from the top;
+        the pixel containing a point is ``floor`` of these."""
+        p = np.atleast_2d(np.asarray(points, dtype=float))
+        colp = self.ox + (p[:, 0] - self.bounds[0]) * self.scale
+        rowp = self.size[1] - (self.oy + (p[:, 1] - self.bounds[2]) * self.scale)
+        return np.stack([colp, rowp], axis=1)
+
+
+class Renderer:
+    """Draws particle fields into (H, W, 3) uint8 images of a fixed ``size = (W, H)``.
+
+    ``backend``: ``"auto"`` (GGUI when an offscreen Vulkan window can be created, else
+    raster), ``"raster"`` or ``"ggui"`` (raises RuntimeError without Vulkan).  After
+    construction ``self.backend`` is the back end in use and ``self.reason`` one
+    sentence saying which and why.
+
+    Keyword-only extras: ``font_scale`` (integer text magnification; default from the
+    image size), ``cmap`` (colour map name), ``energy_decades`` (decades shown below the
+    maximum for the log10 energy map when ``vmin`` is not given), ``max_particles``
+    (pre-allocate the GGUI particle fields; otherwise allocated at the first frame and
+    grown only if a later frame has more particles).
+    """
+
+    def __init__(
+        self,
+        *,
+        size=(800, 400),
+        backend="auto",
+        background=(255, 255, 255),
+        colorbar=True,
+        hud=True,
+        font_scale: int | None = None,
+        cmap: str = "damage",
+        energy_decades: float = 6.0,
+        max_particles: int | None = None,
+    ):
+        W, H = (int(size[0]), int(size[1]))
+        if W < 1 or H < 1:
+            raise ValueError(f"size must be positive, got {size!r}")
+        if backend not in BACKENDS:
+            raise ValueError(f"unknown backend {backend!r}; choose one of {BACKENDS}")
+        if cmap not in _CMAPS:
+            raise ValueError(f"unknown colour map {cmap!r}; choose one of {tuple(_CMAPS)}")
+        self.size = (W, H)
+        self.background = tuple(int(np.clip(c, 0, 255)) for c in background)
+        self.colorbar = bool(colorbar)
+        self.hud = bool(hud)
+        self.cmap = cmap
+        self.energy_decades = float(energy_decades)
+        self.font_scale = int(font_scale) if font_scale else max(1, int(round(min(W, H) / 250)))
+        self.text_color = (0, 0, 0) if sum(self.background) > 3 * 127 else (255, 255, 255)
+        self.view: View | None = None
+        self._gpos = self._gcol = None
+        self._gcap = 0
+        self._window = None
+
+        if backend == "raster":
+            self.backend, self.reason = "raster", "raster back end (Taichi rasteriser): requested explicitly."
+        elif backend == "ggui":
+            try:
+                self._window = _acquire_window(self.size)
+            except RuntimeError as exc:
+                raise RuntimeError(f"GGUI back end requested but unavailable ({exc})") from exc
+            self.backend = "ggui"
+            self.reason = "GGUI back end: requested explicitly and an offscreen Vulkan window works."
+        else:
+            try:
+                self._window = _acquire_window(self.size)
+                self.backend = "ggui"
+                self.reason = "GGUI back end (auto): an offscreen Vulkan window could be created."
+            except RuntimeError as exc:
+                self.backend = "raster"
+                self.reason = f"raster back end (auto): GGUI is unavailable ({exc})."
+        if self.backend == "raster":
+            self._img = ti.Vector.field(3, ti.f32, shape=(W, H))
+            self._dist = ti.field(ti.i32, shape=(W, H))
+            self._owner = ti.field(ti.i32, shape=(W, H))
+        elif max_particles:
+            self._alloc_ggui(int(max_particles))
+
+    # ---------------------------------------------------------------- layout
+
+    def _layout(self):
+        """Pixel rectangles: plot area (y up), colour bar (rows from the top), header height."""
+        W, H = self.size
+        s = self.font_scale
+        pad = 4 * s
+        header = 2 * pad + _GLYPH_H * s if (self.hud or self.colorbar) else pad
+        self._tick_chars = 9
+        bar_w = 8 * s
+        tick_len = 2 * s
+        tick_w = (_ADVANCE * self._tick_chars - 1) * s
+        panel_w = pad + bar_w + tick_len + s + tick_w + pad if self.colorbar else pad
+        x0, x1 = pad, max(W - panel_w, pad + 1)
+        y0, y1 = pad, max(H - header, pad + 1)
+        bar = None
+        if self.colorbar:
+            bx0 = W - panel_w + pad
+            top = header + (_GLYPH_H * s) // 2
+            bottom = H - pad - (_GLYPH_H * s) // 2 - s
+            bar = (bx0, bx0 + bar_w, top, max(bottom, top + 2))  # (col0, col1, row_top, row_bottom)
+        return {"plot": (x0, y0, x1, y1), "bar": bar, "pad": pad, "tick_len": tick_len}
+
+    def make_view(self, bounds, dx: float) -> View:
+        """The world -> pixel mapping for ``bounds`` = (xmin, xmax, ymin, ymax) and spacing ``dx``."""
+        xmin, xmax, ymin, ymax = (float(b) for b in bounds)
+        if not (xmax > xmin and ymax > ymin):
+            raise ValueError(f"empty bounds {bounds!r}")
+        lay = self._layout()
+        x0, y0, x1, y1 = lay["plot"]
+        pw, ph = x1 - x0, y1 - y0
+        scale = min(pw / (xmax - xmin), ph / (ymax - ymin))
+        ox = x0 + 0.5 * (pw - (xmax - xmin) * scale)
+        oy = y0 + 0.5 * (ph - (ymax - ymin) * scale)
+        radius = max(1.0, 0.75 * float(dx) * scale)
+        return View((xmin, xmax, ymin, ymax), scale, ox, oy, (x0, y0, x1, y1), radius, self.size)
+
+    # ---------------------------------------------------------------- values
+
+    def field_values(self, values, field: str, vmin=None, vmax=None):
+        """Values as shown by the colour map and the colour-bar limits: ``(vals, vmin, vmax)``.
+
+        'energy': values, vmin and vmax are raw densities [J/m^3]; the result is
+        ``log10(max(value, floor))`` with floor = vmin (default: max * 10**-energy_decades).
+        'damage': default limits 0 and 1.  '|u|', '|v|': default vmin 0.  Otherwise the
+        data range.  Equal limits are widened so the colour bar stays valid.
+        """
+        if field not in FIELDS:
+            raise ValueError(f"unknown field {field!r}; choose one of {tuple(FIELDS)}")
+        v = np.asarray(values, dtype=float).reshape(-1)
+        fin = v[np.isfinite(v)]
+        if field == "energy":
+            top = float(vmax) if vmax is not None else (float(fin.max()) if fin.size and fin.max() > 0 else 1.0)
+            top = top if top > 0 else 1.0
+            floor = float(vmin) if vmin is not None and vmin > 0 else top * 10.0 ** (-self.energy_decades)
+            if floor >= top:
+                floor = top * 10.0 ** (-self.energy_decades)
+            with np.errstate(invalid="ignore"):
+                vals = np.log10(np.maximum(v, floor))
+            return vals, math.log10(floor), math.log10(top)
+        if field == "damage":
+            lo, hi = 0.0, 1.0
+        elif field in ("displacement", "velocity"):
+            lo, hi = 0.0, (float(fin.max()) if fin.size else 1.0)
+        else:
+            lo, hi = (float(fin.min()), float(fin.max())) if fin.size else (0.0, 1.0)
+        lo = float(vmin) if vmin is not None else lo
+        hi = float(vmax) if vmax is not None else hi
+        if not hi > lo:
+            hi = lo + (abs(lo) if lo != 0 else 1.0)
+        return v, lo, hi
+
+    # ---------------------------------------------------------------- drawing
+
+    def frame(
+        self,
+        positions: np.ndarray,
+        values: np.ndarray,
+        *,
+        field: str,
+        dx: float,
+        t: float | None = None,
+        vmin=None,
+        vmax=None,
+        bounds=None,
+        label: str | None = None,
+    ) -> np.ndarray:
+        """Render one frame -> (H, W, 3) uint8 (see the module docstring for conventions).
+
+        ``positions`` (n, 2) [m] as drawn; ``values`` (n,) raw field values; ``dx`` lattice
+        spacing [m]; ``t`` simulated time [s] (shown in microseconds); ``bounds`` =
+        (xmin, xmax, ymin, ymax) [m] fixes the view (default: bounding box + 2 dx);
+        ``label`` overrides the colour-bar label.  The mapping used is kept in ``self.view``.
+        """
+        pos = np.asarray(positions, dtype=float)
+        if pos.ndim != 2 or pos.shape[1] != 2:
+            raise ValueError(f"positions must be (n, 2), got {pos.shape}")
+        vals_in = np.asarray(values, dtype=float).reshape(-1)
+        if vals_in.shape[0] != pos.shape[0]:
+            raise ValueError(f"{vals_in.shape[0]} values for {pos.shape[0]} positions")
+        dx = float(dx)
+        if not dx > 0:
+            raise ValueError(f"dx must be positive, got {dx}")
+        ok = np.isfinite(pos).all(axis=1)
+        if bounds is None:
+            if ok.any():
+                lo, hi = pos[ok].min(axis=0), pos[ok].max(axis=0)
+            else:
+                lo, hi = np.zeros(2), np.zeros(2)
+            m = 2.0 * dx
+            bounds = (lo[0] - m, hi[0] + m, lo[1] - m, hi[1] + m)
+        view = self.make_view(bounds, dx)
+        self.view = view
+
+        shown, lo, hi = self.field_values(vals_in, field, vmin, vmax)
+        colors = colormap(shown, lo, hi, self.cmap)
+        # pixel coordinates, y up
+        pix = np.empty((int(ok.sum()), 2), dtype=np.float32)
+        pix[:, 0] = view.ox + (pos[ok, 0] - view.bounds[0]) * view.scale
+        pix[:, 1] = view.oy + (pos[ok, 1] - view.bounds[2]) * view.scale
+        colors = colors[ok]
+
+        if self.backend == "raster":
+            img = self._draw_raster(pix, colors, view.radius)
+        else:
+            img = self._draw_ggui(pix, colors, view.radius)
+        name, units = FIELDS[field]
+        text = label if label is not None else (name if units in ("-", "") else f"{name} [{units}]")
+        self._overlay(img, lo, hi, text, t)
+        return img
+
+    def _draw_raster(self, pix, colors, radius):
+        """Clear, splat discs (nearest centre wins, ties: highest index), colour; -> (H, W, 3)."""
+        W, H = self.size
+        r = float(np.float32(radius))
+        vis = (pix[:, 0] + r >= 0) & (pix[:, 0] - r < W) & (pix[:, 1] + r >= 0) & (pix[:, 1] - r < H)
+        pos = np.ascontiguousarray(pix[vis], dtype=np.float32)
+        col = np.ascontiguousarray(colors[vis], dtype=np.float32)
+        n = pos.shape[0]
+        _raster_clear(self._dist, self._owner)
+        if n:
+            box = int(math.floor(2.0 * r)) + 2  # covers floor(p - r) .. floor(p + r)
+            chunk = max(1, _INT_MAX // (box * box))  # keep the flat loop inside i32
+            for phase in (0, 1):
+                for off in range(0, n, chunk):
+                    _raster_discs(pos, off, min(chunk, n - off), r, box, phase, self._dist, self._owner)
+        else:  # zero-size ndarrays are not accepted
+            col = np.zeros((1, 3), np.float32)
+        bg = self.background
+        _raster_colour(col, float(bg[0]), float(bg[1]), float(bg[2]), self._owner, self._img)
+        arr = self._img.to_numpy()  # (W, H, 3), [ix, iy] with iy up
+        return np.ascontiguousarray(np.rint(arr).astype(np.uint8).transpose(1, 0, 2)[::-1])
+
+    def _alloc_ggui(self, n):
+        self._gcap = max(int(n), 1)
+        self._gpos = ti.Vector.field(2, ti.f32, shape=self._gcap)
+        self._gcol = ti.Vector.field(3, ti.f32, shape=self._gcap)
+
+    def _draw_ggui(self, pix, colors, radius):
+        W, H = self.size
+        n = pix.shape[0]
+        if n > self._gcap:
+            self._alloc_ggui(n)
+        pos = np.full((self._gcap, 2), -10.0, dtype=np.float32)  # unused entries: off screen
+        col = np.zeros((self._gcap, 3), dtype=np.float32)
+        pos[:n, 0] = pix[:, 0] / W
+        pos[:n, 1] = pix[:, 1] / H
+        col[:n] = colors.astype(np.float32) / 255.0
+        self._gpos.from_numpy(pos)
+        self._gcol.from_numpy(col)
+        win = _acquire_window(self.size)  # same window unless another size took it over
+        self._window = win
+        canvas = win.get_canvas()
+        canvas.set_background_color(tuple(c / 255.0 for c in self.background))
+        with _quiet_taichi():
+            canvas.circles(self._gpos, radius=float(radius) / H, per_vertex_color=self._gcol)
+            buf = win.get_image_buffer_as_numpy()  # (W, H, 4) float, [x, y] with y up
+        rgb = np.rint(np.clip(buf[:, :, :3], 0.0, 1.0) * 255.0).astype(np.uint8)
+        return np.ascontiguousarray(rgb.transpose(1, 0, 2)[::-1])
+
+    def _overlay(self, img, lo, hi, label, t):
+        """Background outside the plot area, colour bar with ticks, its label, time text."""
+        W, H = self.size
+        lay = self._layout()
+        s, pad = self.font_scale, lay["pad"]
+        x0, y0, x1, y1 = lay["plot"]
+        bg, fg = self.background, self.text_color
+        # clear everything outside the plot rectangle (rows from top: H - y1 .. H - y0)
+        r_top, r_bot = H - y1, H - y0
+        img[:r_top] = bg
+        img[r_bot:] = bg
+        img[:, :x0] = bg
+        img[:, x1:] = bg
+        if self.colorbar:
+            c0, c1, rt, rb = lay["bar"]
+            h = rb - rt
+            ramp = colormap(np.linspace(hi, lo, h), lo, hi, self.cmap)  # top = max
+            img[rt:rb, c0:c1] = ramp[:, None, :]
+            b = max(1, s // 2)  # frame
+            img[rt - b : rt, c0 - b : c1 + b] = fg
+            img[rb : rb + b, c0 - b : c1 + b] = fg
+            img[rt:rb, c0 - b : c0] = fg
+            img[rt:rb, c1 : c1 + b] = fg
+            tl = lay["tick_len"]
+            tx = c1 + b + tl + s
+            for frac in (0.0, 0.5, 1.0):  # max, mid, min
+                row = int(round(rt + frac * (h - 1)))
+                img[max(row - b // 2, 0) : row - b // 2 + b, c1 + b : c1 + b + tl] = fg
+                v = hi + frac * (lo - hi)
+                txt = format_tick(v)[: self._tick_chars]
+                _blit(img, text_bitmap(txt, s), row - (7 * s) // 2, tx, fg)
+            # label (with units) in the header, right-aligned; shrunk, then cut, to leave room
+            # for the time text on the left
+            room = W - 2 * pad - (len("t = 9999.9 us") * _ADVANCE * s + 2 * pad if self.hud else 0)
+            for ls in range(s, 0, -1):
+                mask = text_bitmap(label, ls)
+                if mask.shape[1] <= room or ls == 1:
+                    break
+            if mask.shape[1] > max(room, 0):
+                mask = mask[:, : max(room, 0)]
+            _blit(img, mask, pad + (_GLYPH_H * (s - ls)) // 2, W - pad - mask.shape[1], fg)
+        if self.hud and t is not None:
+            _blit(img, text_bitmap(f"t = {t * 1e6:.1f} us", s), pad, x0, fg)
+
+    # ---------------------------------------------------------------- output
+
+    def save_png(self, image, path):
+        """Write ``image`` (H, W, 3) uint8 to ``path`` (parent folders created); returns the Path."""
+        import imageio.v3 as iio
+
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        iio.imwrite(path, np.asarray(image, dtype=np.uint8))
+        return path
+
+    def close(self):
+        """Destroy the GGUI window if this renderer's window is the live one."""
+        if self._window is not None and _WINDOW["window"] is self._window:
+            _release_window()
+        self._window = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def _load_frames(frames):
+    import imageio.v3 as iio
+
+    out = []
+    for f in frames:
+        a = iio.imread(f) if isinstance(f, (str, Path)) else np.asarray(f)
+        if a.ndim == 2:
+            a = np.repeat(a[:, :, None], 3, axis=2)
+        out.append(np.ascontiguousarray(a[:, :, :3], dtype=np.uint8))
+    if not out:
+        raise ValueError("no frames")
+    if any(a.shape != out[0].shape for a in out):
+        raise ValueError(f"frames differ in size: {sorted({a.shape for a in out})}")
+    return out
+
+
+def write_gif(frames, path, fps=10):
+    """Looping GIF (loop=0) from images (H, W, 3) or image files; returns the Path.
+
+    Note: Pillow merges identical consecutive frames (adding their durations)."""
+    import imageio.v3 as iio
+
+    imgs = _load_frames(frames)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    iio.imwrite(path, np.stack(imgs), extension=".gif", plugin="pillow",
+                duration=int(round(1000.0 / fps)), loop=0)  # fmt: skip
+    return path
+
+
+def write_mp4(frames, path, fps=10) -> bool:
+    """H.264 MP4 if imageio-ffmpeg is importable (returns True), else writes nothing and
+    returns False.  Odd image sizes are padded by one row/column (yuv420p needs even)."""
+    try:
+        import imageio_ffmpeg  # noqa: F401
+    except ImportError:
+        return False
+    import imageio.v2 as iio2
+
+    imgs = _load_frames(frames)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    h, w = imgs[0].shape[:2]
+    ph, pw = h % 2, w % 2
+    with iio2.get_writer(path, format="FFMPEG", mode="I", fps=fps, codec="libx264",
+                         pixelformat="yuv420p", macro_block_size=1) as wr:  # fmt: skip
+        for a in imgs:
+            wr.append_data(np.pad(a, ((0, ph), (0, pw), (0, 0)), mode="edge") if ph or pw else a)
+    return True

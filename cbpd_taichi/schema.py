@@ -1,0 +1,402 @@
+"""Strict validation of scene files (YAML) before any Taichi work.
+
+Every error names the file, the dotted key and a fix. Unknown keys are rejected
+with a "did you mean". Numbers are SI; a string with a unit ("31.37 GPa",
+"196 us", "0.5 mm") is accepted and converted, and a unit of the wrong kind is
+an error. The schema itself is documented in ``scenes/README.md``.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+
+class SceneFileError(ValueError):
+    """A scene that fails validation: ``file``, ``key`` (dotted path), ``fix``."""
+
+    def __init__(self, file, key: str, problem: str, fix: str = ""):
+        self.file, self.key, self.problem, self.fix = str(file), key, problem, fix
+        msg = f"{self.file}: {key}: {problem}"
+        if fix:
+            msg += f" Fix: {fix}"
+        super().__init__(msg)
+
+
+# --------------------------------------------------------------------------- units
+
+_PREFIX = {"G": 1e9, "M": 1e6, "k": 1e3, "": 1.0, "c": 1e-2, "m": 1e-3, "u": 1e-6, "µ": 1e-6, "n": 1e-9}
+UNITS = {  # dimension -> {unit string: factor to SI}
+    "m": {p + "m": f for p, f in _PREFIX.items() if p in ("", "c", "m", "u", "µ", "n", "k")},
+    "s": {p + "s": f for p, f in _PREFIX.items() if p in ("", "m", "u", "µ", "n")},
+    "Pa": {p + "Pa": f for p, f in _PREFIX.items() if p in ("", "k", "M", "G")},
+    "m/s": {"m/s": 1.0, "mm/s": 1e-3, "km/s": 1e3},
+    "kg/m^3": {"kg/m^3": 1.0, "g/cm^3": 1e3},
+    "J/m^2": {"J/m^2": 1.0, "N/m": 1.0, "kJ/m^2": 1e3},
+    "Pa m^0.5": {f"{p}Pa m^0.5": f for p, f in _PREFIX.items() if p in ("", "k", "M", "G")},
+    "deg": {"deg": 1.0, "rad": 180.0 / math.pi},
+    "1": {},
+}
+_NUM_UNIT = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
+
+
+def _normalise_unit(u: str) -> str:
+    u = u.replace("*", " ").replace("^1/2", "^0.5").replace("**", "^").replace("us", "us")
+    return re.sub(r"\s+", " ", u).strip()
+
+
+# --------------------------------------------------------------------------- schema nodes
+
+
+@dataclass
+class Num:
+    unit: str = "1"
+    gt: float | None = None
+    ge: float | None = None
+    lt: float | None = None
+    le: float | None = None
+    integer: bool = False
+    doc: str = ""
+
+    def check(self, v, key, ctx):
+        if isinstance(v, bool):
+            ctx.fail(key, f"expected a number, got {v!r}", self._fix())
+        if isinstance(v, str):
+            v = self._parse(v, key, ctx)
+        if not isinstance(v, (int, float)):
+            ctx.fail(key, f"expected a number{self._in_unit()}, got {type(v).__name__} {v!r}", self._fix())
+        if self.integer:
+            if float(v) != int(v):
+                ctx.fail(key, f"expected a whole number, got {v!r}", "give an integer")
+            v = int(v)
+        else:
+            v = float(v)
+        if not math.isfinite(v):
+            ctx.fail(key, f"must be finite, got {v!r}", self._fix())
+        for op, bound, word in (("gt", self.gt, ">"), ("ge", self.ge, ">="), ("lt", self.lt, "<"), ("le", self.le, "<=")):
+            if bound is None:
+                continue
+            ok = {"gt": v > bound, "ge": v >= bound, "lt": v < bound, "le": v <= bound}[op]
+            if not ok:
+                ctx.fail(key, f"must be {word} {bound:g}{self._in_unit()}, got {v:g}", self._fix())
+        return v
+
+    def _in_unit(self):
+        return "" if self.unit == "1" else f" [{self.unit}]"
+
+    def _fix(self):
+        rng = []
+        if self.gt is not None:
+            rng.append(f"> {self.gt:g}")
+        if self.ge is not None:
+            rng.append(f">= {self.ge:g}")
+        if self.lt is not None:
+            rng.append(f"< {self.lt:g}")
+        if self.le is not None:
+            rng.append(f"<= {self.le:g}")
+        unit = "" if self.unit == "1" else f" in {self.unit} (or a string with a unit, e.g. '{self._example()}')"
+        return f"give a number{(' ' + ' and '.join(rng)) if rng else ''}{unit}."
+
+    def _example(self):
+        return {"m": "0.5 mm", "s": "196 us", "Pa": "31.37 GPa", "m/s": "0.065 m/s", "kg/m^3": "2400 kg/m^3",
+                "J/m^2": "3 J/m^2", "Pa m^0.5": "0.8 MPa m^0.5", "deg": "15 deg"}.get(self.unit, self.unit)
+
+    def _parse(self, s, key, ctx):
+        m = _NUM_UNIT.match(s)
+        if not m:
+            ctx.fail(key, f"cannot read {s!r} as a number", self._fix())
+        val, unit = float(m.group(1)), _normalise_unit(m.group(2))
+        if not unit:
+            return val
+        table = UNITS.get(self.unit, {})
+        if unit not in table:
+            kinds = [d for d, t in UNITS.items() if unit in t]
+            what = f"a unit of {kinds[0]}" if kinds else "an unknown unit"
+            ctx.fail(key, f"{s!r} has {what}, but this value is in {self.unit}",
+                     f"use one of {sorted(table) or [self.unit]}.")
+        return val * table[unit]
+
+
+@dataclass
+class Str:
+    choices: tuple | None = None
+
+    def check(self, v, key, ctx):
+        if not isinstance(v, str):
+            ctx.fail(key, f"expected a string, got {v!r}", f"use one of {list(self.choices)}." if self.choices else "")
+        if self.choices and v not in self.choices:
+            close = difflib.get_close_matches(v, self.choices, 1)
+            hint = f"did you mean {close[0]!r}? " if close else ""
+            ctx.fail(key, f"{v!r} is not allowed.", f"{hint}Use one of {list(self.choices)}.")
+        return v
+
+
+@dataclass
+class Bool:
+    def check(self, v, key, ctx):
+        if not isinstance(v, bool):
+            ctx.fail(key, f"expected true or false, got {v!r}", "write true or false.")
+        return v
+
+
+@dataclass
+class Vec:
+    item: object
+    n: int | None = 2
+    nullable: bool = False
+    increasing: bool = False
+
+    def check(self, v, key, ctx):
+        if not isinstance(v, (list, tuple)) or (self.n is not None and len(v) != self.n):
+            ctx.fail(key, f"expected a list of {self.n} values, got {v!r}", f"write [{', '.join(['a'] * (self.n or 2))}].")
+        out = [None if (x is None and self.nullable) else self.item.check(x, f"{key}[{i}]", ctx) for i, x in enumerate(v)]
+        if self.increasing and None not in out and not all(a < b for a, b in zip(out, out[1:])):
+            ctx.fail(key, f"values must increase, got {v!r}", "write [low, high].")
+        return out
+
+
+@dataclass
+class ListOf:
+    item: object
+    min_len: int = 0
+
+    def check(self, v, key, ctx):
+        if v is None:
+            v = []
+        if not isinstance(v, list):
+            ctx.fail(key, f"expected a list, got {type(v).__name__}", "write a YAML list (items starting with '- ').")
+        if len(v) < self.min_len:
+            ctx.fail(key, f"needs at least {self.min_len} item(s)", "add one.")
+        return [self.item.check(x, f"{key}[{i}]", ctx) for i, x in enumerate(v)]
+
+
+@dataclass
+class Dict:
+    fields: dict
+    required: tuple = ()
+    one_of: tuple = ()  # groups of keys of which exactly one must be given
+    defaults: dict | None = None
+
+    def check(self, v, key, ctx):
+        if v is None:
+            v = {}
+        if not isinstance(v, dict):
+            ctx.fail(key, f"expected a mapping, got {type(v).__name__} {v!r}", "write 'name: value' pairs.")
+        v = {**{k: copy.deepcopy(d) for k, d in (self.defaults or {}).items() if k not in v}, **v}
+        out = {}
+        for k, x in v.items():
+            sub = f"{key}.{k}" if key else str(k)
+            if k not in self.fields:
+                close = difflib.get_close_matches(str(k), list(self.fields), 1, 0.6)
+                hint = f"did you mean {close[0]!r}? " if close else ""
+                ctx.fail(sub, "unknown key.", f"{hint}Allowed here: {', '.join(self.fields)}.")
+            out[k] = self.fields[k].check(x, sub, ctx)
+        for r in self.required:
+            if r not in out:
+                sub = f"{key}.{r}" if key else r
+                ctx.fail(sub, "is missing.", f"add it{self._doc(r)}.")
+        for group in self.one_of:
+            given = [g for g in group if g in out]
+            if len(given) != 1:
+                sub = f"{key}.{group[0]}" if key else group[0]
+                ctx.fail(sub, f"give exactly one of {', '.join(group)} (got {len(given)}).",
+                         f"keep one of {', '.join(f'{key}.{g}' for g in group)}.")
+        return out
+
+    def _doc(self, r):
+        f = self.fields.get(r)
+        return f" ({f.unit})" if isinstance(f, Num) and f.unit != "1" else ""
+
+
+@dataclass
+class Tagged:
+    """A mapping whose allowed keys depend on its ``type``."""
+
+    variants: dict
+    tag: str = "type"
+    default: str | None = None
+
+    def check(self, v, key, ctx):
+        if not isinstance(v, dict):
+            ctx.fail(key, f"expected a mapping with '{self.tag}', got {v!r}", f"add {self.tag}: one of {list(self.variants)}.")
+        t = v.get(self.tag, self.default)
+        if t is None:
+            ctx.fail(f"{key}.{self.tag}", "is missing.", f"add {self.tag}: one of {list(self.variants)}.")
+        Str(tuple(self.variants)).check(t, f"{key}.{self.tag}", ctx)
+        out = self.variants[t].check({k: x for k, x in v.items() if k != self.tag}, key, ctx)
+        out[self.tag] = t
+        return out
+
+
+@dataclass
+class FreeDict:
+    """Any keys, each value checked by ``item`` (used for reference values)."""
+
+    item: object
+
+    def check(self, v, key, ctx):
+        if not isinstance(v, dict):
+            ctx.fail(key, f"expected a mapping, got {v!r}", "write 'name: value' pairs.")
+        return {k: (x if isinstance(x, (list, str)) or x is None else self.item.check(x, f"{key}.{k}", ctx))
+                for k, x in v.items()}
+
+
+# --------------------------------------------------------------------------- the scene schema
+
+M = Num("m")
+POS_M = Num("m", gt=0)
+POINT = Vec(M)
+RANGE = Vec(M, nullable=True, increasing=True)
+
+
+def _shape_variants(with_op: bool):
+    op = {"op": Str(("add", "subtract", "intersect"))} if with_op else {}
+    return {
+        "rectangle": Dict({"x": RANGE, "y": RANGE, **op}, required=() if not with_op else ("x", "y")),
+        "circle": Dict({"center": POINT, "radius": POS_M, **op}, required=("center", "radius")),
+        "annulus": Dict({"center": POINT, "r": Vec(Num("m", ge=0), increasing=True), **op}, required=("center", "r")),
+        **({} if with_op else {"all": Dict({})}),
+    }
+
+
+SHAPE = Tagged(_shape_variants(True), default="rectangle")
+REGION = Tagged(_shape_variants(False), default="rectangle")
+TIME_FN = Tagged({
+    "constant": Dict({}),
+    "ramp": Dict({"t1": Num("s", gt=0)}, required=("t1",)),
+    "linear": Dict({"t1": Num("s", gt=0)}, required=("t1",)),
+    "exp": Dict({"tau": Num("s", gt=0)}, required=("tau",)),
+}, default="constant")
+COMPONENTS = ListOf(Str(("x", "y")), min_len=1)
+BC = Tagged({
+    "velocity": Dict({"region": REGION, "value": Num("m/s"), "components": COMPONENTS, "time": TIME_FN},
+                     required=("region", "value", "components")),
+    "fixed": Dict({"region": REGION, "components": COMPONENTS}, required=("region",)),
+    "traction": Dict({"region": REGION, "value": Vec(Num("Pa")), "layer": POS_M, "time": TIME_FN},
+                     required=("region", "value")),
+    "pressure": Dict({"region": REGION, "value": Num("Pa"), "layer": POS_M, "center": POINT, "time": TIME_FN},
+                     required=("region", "value")),
+    "no_fail": Dict({"region": REGION}, required=("region",)),
+})
+FIELDS = ("damage", "energy", "displacement", "ux", "uy", "velocity")
+
+SCENE = Dict(
+    {
+        "name": Str(),
+        "description": Str(),
+        "geometry": Dict({"shapes": ListOf(SHAPE, min_len=1), "cracks": ListOf(Dict({"from": POINT, "to": POINT},
+                                                                                     required=("from", "to")))},
+                         required=("shapes",)),
+        "lattice": Dict({"type": Str(("square", "hex")), "dx": POS_M, "angle": Num("deg"), "origin": POINT},
+                        required=("dx",), defaults={"type": "square", "angle": 0.0}),
+        "horizon": Dict({"m": Num(ge=1.0, le=12.0), "delta": POS_M, "family": Str(("partial_area", "lt", "le"))},
+                        one_of=(("m", "delta"),), defaults={"family": "partial_area"}),
+        "material": Dict(
+            {"model": Str(("cbpd", "bond_based")), "E": Num("Pa", gt=0), "nu": Num(gt=-1.0, lt=0.5),
+             "rho": Num("kg/m^3", gt=0), "G_c": Num("J/m^2", gt=0), "K_Ic": Num("Pa m^0.5", gt=0),
+             "plane": Str(("strain", "stress")), "thickness": POS_M, "calibration": Str(("lattice", "continuum")),
+             "critical_energy": Str(("corrected", "paper_eq41")), "tension_only": Bool()},
+            required=("E", "rho", "thickness"), one_of=(("G_c", "K_Ic"),),
+            defaults={"model": "cbpd", "plane": "strain", "calibration": "lattice", "critical_energy": "corrected", "tension_only": False},
+        ),
+        "boundary": ListOf(BC),
+        "time": Dict({"t_end": Num("s", gt=0), "dt": Num("s", gt=0), "safety": Num(gt=0, le=1),
+                      "allow_unstable_dt": Bool(), "solver": Str(("explicit", "adr")),
+                      "adr_steps": Num(integer=True, gt=0)},
+                     required=("t_end",), defaults={"solver": "explicit"}),
+        "output": Dict({"history_every": Num("s", gt=0), "frames": Num(integer=True, ge=0),
+                        "frame_every": Num("s", gt=0), "fields": ListOf(Str(FIELDS)),
+                        "magnification": Num(gt=0)},
+                       defaults={"frames": 20, "fields": ["damage"], "magnification": 1.0}),
+        "analysis": Dict({"crack_origin": POINT, "damage_threshold": Num(gt=0, le=1),
+                          "speed_window": Num("s", gt=0), "init_length": Num("m", gt=0),
+                          "branch_gap": Num("m", gt=0), "min_fragment": Num(integer=True, ge=1)},
+                         defaults={"damage_threshold": 0.35, "min_fragment": 20}),
+        "reference": FreeDict(Num()),
+    },
+    required=("name", "geometry", "lattice", "horizon", "material", "time"),
+    defaults={"description": "", "boundary": [], "output": {}, "analysis": {}},
+)
+
+
+class _Ctx:
+    def __init__(self, file):
+        self.file = file
+
+    def fail(self, key, problem, fix=""):
+        raise SceneFileError(self.file, key, problem, fix)
+
+
+def validate(raw: dict, file="<scene>") -> dict:
+    """The validated, fully resolved scene (defaults filled in, units converted)."""
+    ctx = _Ctx(file)
+    if not isinstance(raw, dict):
+        ctx.fail("(top level)", "the file is not a YAML mapping", "start from an example in scenes/.")
+    scene = SCENE.check(raw, "", ctx)
+    # cross-field checks
+    lat, hz, mat = scene["lattice"], scene["horizon"], scene["material"]
+    delta = hz["delta"] if "delta" in hz else hz["m"] * lat["dx"]
+    if delta < lat["dx"] * (1 - 1e-9):
+        ctx.fail("horizon.delta", f"delta = {delta:g} m is smaller than lattice.dx = {lat['dx']:g} m: no bonds.",
+                 "use horizon.m >= 1 (the paper uses 3) or a larger horizon.delta.")
+    if mat["model"] == "cbpd" and "nu" not in mat:
+        ctx.fail("material.nu", "is missing.", "add material.nu (Poisson's ratio, -1 < nu < 0.5).")
+    t = scene["time"]
+    if "dt" in t and "safety" in t:
+        ctx.fail("time.safety", "give time.dt or time.safety, not both.", "remove one of them.")
+    out = scene["output"]
+    if "frame_every" in out and out.get("frames") not in (None, 0, 20):
+        ctx.fail("output.frames", "give output.frames or output.frame_every, not both.", "remove one of them.")
+    return scene
+
+
+def load(path) -> dict:
+    """Read and validate a scene file."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise SceneFileError(path, "(file)", f"cannot read the file: {e.strerror}", "check the path.") from None
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise SceneFileError(path, "(yaml)", f"not valid YAML: {e}", "fix the syntax at the line shown.") from None
+    return validate(raw, path)
+
+
+def apply_overrides(raw: dict, sets: list[str], file="<scene>") -> dict:
+    """Apply ``--set key.path=value`` overrides (value parsed as YAML) to a raw scene.
+
+    List items are addressed by index: ``boundary.0.value=0.06``.
+    """
+    raw = copy.deepcopy(raw)
+    for item in sets:
+        if "=" not in item:
+            raise SceneFileError(file, item, "an override needs the form key.path=value",
+                                 "write e.g. --set material.E=50e9.")
+        path, value = item.split("=", 1)
+        keys = path.strip().split(".")
+        d = raw
+        for i, k in enumerate(keys[:-1]):
+            if isinstance(d, list):
+                if not k.isdigit() or int(k) >= len(d):
+                    raise SceneFileError(file, ".".join(keys[: i + 1]), f"no list item {k}",
+                                         f"use an index below {len(d)}.")
+                d = d[int(k)]
+            else:
+                d = d.setdefault(k, {})
+        last = keys[-1]
+        val = yaml.safe_load(value)
+        if isinstance(d, list):
+            if not last.isdigit() or int(last) >= len(d):
+                raise SceneFileError(file, path, f"no list item {last}", f"use an index below {len(d)}.")
+            d[int(last)] = val
+        else:
+            d[last] = val
+    return raw

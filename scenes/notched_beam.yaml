@@ -1,0 +1,77 @@
+# Edge-notched concrete beam under impact (John & Shah experiment).
+# Source: Zhou, Wang, Shou & Kou, Eng. Fract. Mech. 2017, Sec. 5.1, Fig. 9, Table 1 (Case I).
+#
+# Parameters from the paper: 228 x 76 particles, dx = 1 mm, delta = 3 dx, nu = 0.2,
+#   rho = 2400 kg/m^3, E = 31.37 GPa, K_Ic = 0.8 MPa m^0.5 (Case I), impact velocity
+#   V(t) = V0 t/t1 for t <= t1, V0 after (Eq. 48), V0 = 0.065 m/s, t1 = 196 us.
+# Choices the paper leaves open (Fig. 9 is not reproduced in the text):
+#   * beam 228 mm x 76 mm (76.2 mm in other studies), supports at midspan +- 101.6 mm,
+#     notch 19.4 mm deep at gamma * 101.6 mm from midspan with gamma = 0.5 -> x = 63 mm;
+#     the notch is a pre-crack (a line cutting bonds), not removed material. With
+#     gamma = 0.77 (Belytschko & Tabbara) the notch does not initiate before 540 us in
+#     either energy reading below (measured; --set geometry.cracks.0.from=[0.036,-0.001]
+#     --set geometry.cracks.0.to=[0.036,0.0194]); gamma = 0.5 initiates near the paper's
+#     340 us and runs toward the load point as the paper's Fig. 11 shows;
+#   * critical bond energy: the paper's own Eq. 41 (critical_energy: paper_eq41). In 2D it
+#     stores G_eff = 8 h/(3 pi delta) G_c = 0.28 G_c at h = dx (physics notes sec. 5); the
+#     paper's initiation times are consistent with it, and not with the corrected 2D
+#     w_c = 3 G_c/(2 h delta^3), under which this beam does not crack by 540 us
+#     (--set material.critical_energy=corrected);
+#   * impact on the 5 top particles at midspan (x = 112..116 mm), supports fix u_y of the
+#     3 bottom particles at each support; bonds within 4 mm of the load and supports never
+#     break (no-fail zones) so the crack is not the local crushing there;
+#   * plane strain (the paper derives plane-strain constants), thickness h = dx (results
+#     do not depend on h with the 2D critical energy, physics notes sec. 5).
+# What the paper reports: Case I initiation at 340 us, maximum crack speed 855 m/s, failure
+#   by 540 us; Case II (E = 50 GPa) 180 us and 727 m/s; nu = 0.15/0.25/0.35 give maximum
+#   speeds 964/804/705 m/s; the crack runs from the notch tip toward the load point.
+# Variants (documented --set overrides):
+#   Case II:  --set material.E=50e9          Case III: --set material.K_Ic=1.6e6
+#   nu study: --set material.nu=0.15 | 0.25 | 0.35 (0.35 is above the square-lattice limit
+#             0.342 of the default lattice calibration: add --set material.calibration=continuum,
+#             limit 0.363)
+#   delta-convergence (Table 2, m = 3 fixed): beam A --set lattice.dx=0.002, B (default),
+#             C --set lattice.dx=0.0005
+name: notched_beam
+description: Edge-notched beam under impact (paper Sec. 5.1, Case I; variants by --set)
+geometry:
+  shapes:
+    - {type: rectangle, x: [0.0, 0.228], y: [0.0, 0.076]}     # [m]
+  cracks:
+    - {from: [0.063, -0.001], to: [0.063, 0.0194]}            # notch [m]
+lattice: {type: square, dx: 0.001, angle: 0.0}                # dx [m], angle [deg]
+horizon: {m: 3, family: partial_area}
+material:
+  model: cbpd
+  E: 31.37e9          # [Pa]
+  nu: 0.2
+  rho: 2400.0         # [kg/m^3]
+  K_Ic: 0.8e6         # [Pa m^0.5]
+  plane: strain
+  thickness: 0.001    # [m]
+  critical_energy: paper_eq41   # the paper's Eq. 41 (see the header)
+boundary:
+  - type: velocity                                   # impact at the top centre
+    region: {type: rectangle, x: [0.1115, 0.1165], y: [0.0755, 0.076]}
+    components: [y]
+    value: -0.065                                    # [m/s]
+    time: {type: ramp, t1: 196.0e-6}                 # [s]
+  - {type: fixed, region: {type: rectangle, x: [0.0114, 0.0136], y: [0.0, 0.0006]}, components: [y]}
+  - {type: fixed, region: {type: rectangle, x: [0.2144, 0.2166], y: [0.0, 0.0006]}, components: [y]}
+  - {type: no_fail, region: {type: circle, center: [0.114, 0.076], radius: 0.004}}
+  - {type: no_fail, region: {type: circle, center: [0.0125, 0.0], radius: 0.004}}
+  - {type: no_fail, region: {type: circle, center: [0.2155, 0.0], radius: 0.004}}
+time:
+  t_end: 540.0e-6     # [s]
+  safety: 0.8
+output:
+  history_every: 2.0e-6   # [s]
+  frames: 27
+  fields: [damage, energy]
+  magnification: 100
+analysis:
+  damage_threshold: 0.35
+  speed_window: 20.0e-6   # [s]
+reference:                # paper values (SI)
+  t_crack_init: 340.0e-6
+  crack_speed_max: 855.0
