@@ -128,11 +128,49 @@ def _print_summary(s):
 
 
 def _make_render_hook(args, scene, spec):
-    try:
-        from .frames import FrameWriter
-    except ImportError:
-        return None
-    return FrameWriter(scene, spec, renderer=getattr(args, "renderer", "auto"), quiet=args.quiet)
+    from .frames import FrameWriter
+
+    return FrameWriter(scene, spec, renderer=args.renderer, quiet=args.quiet)
+
+
+def _render(args) -> int:
+    """Re-render a run folder's saved states with other fields or settings."""
+    from pathlib import Path
+
+    import yaml
+
+    from . import init, schema
+    from .frames import FrameWriter, load_states
+    from .model import build_specimen
+
+    run_dir = Path(args.run_dir)
+    cfg = run_dir / "config.yaml"
+    if not cfg.is_file() or not (run_dir / "states").is_dir():
+        print(f"error: {run_dir}: not a run folder (needs config.yaml and states/). Fix: give the folder "
+              "a `scene` run wrote.", file=sys.stderr)
+        return 2
+    scene = schema.validate(yaml.safe_load(cfg.read_text()), cfg)
+    states = load_states(run_dir)
+    if not states:
+        print(f"error: {run_dir}/states: no saved states to render", file=sys.stderr)
+        return 2
+    spec = build_specimen(scene)
+    init(args.arch, "f64")
+    out = Path(args.out) if args.out else run_dir / "render"
+    if out.exists() and any(out.iterdir()) and not args.force:
+        print(f"error: {out}: exists and is not empty. Fix: choose another --out or add --force.", file=sys.stderr)
+        return 2
+    size = tuple(int(v) for v in args.size.lower().split("x")) if args.size else None
+    fw = FrameWriter(scene, spec, renderer=args.renderer, quiet=args.quiet, size=size,
+                     fields=args.field or None, magnification=args.magnification, out_dir=out)
+    for k, (_, st) in enumerate(states):
+        fw(None, k, st)
+    for p in fw.finish():
+        if not args.quiet:
+            print(f"wrote {p}")
+    if not args.quiet:
+        print(f"wrote {len(states)} frames per field into {out}")
+    return 0
 
 
 def _list(args) -> int:
@@ -175,8 +213,23 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--force", action="store_true", help="allow a non-empty --out folder")
     s.add_argument("--t-end", type=float, default=None, help="simulated end time [s] (overrides time.t_end)")
     s.add_argument("--no-render", action="store_true", help="write no frames or GIF")
+    s.add_argument("--renderer", default="auto", choices=["auto", "ggui", "raster"],
+                   help="frame renderer: GGUI offscreen (needs Vulkan) or the pure-Taichi rasteriser")
     s.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
     s.set_defaults(func=_scene)
+
+    r = sub.add_parser("render", help="re-render the saved states of a run folder")
+    r.add_argument("run_dir")
+    r.add_argument("--field", action="append", choices=["damage", "energy", "displacement", "ux", "uy", "velocity"],
+                   help="field(s) to draw (default: the scene's output.fields)")
+    r.add_argument("--magnification", type=float, default=None, help="displacement magnification")
+    r.add_argument("--renderer", default="auto", choices=["auto", "ggui", "raster"])
+    r.add_argument("--size", default=None, help="image size WxH in pixels")
+    r.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    r.add_argument("--out", default=None, help="output folder (default RUN_DIR/render)")
+    r.add_argument("--force", action="store_true")
+    r.add_argument("--quiet", action="store_true")
+    r.set_defaults(func=_render)
 
     ls = sub.add_parser("list", help="list the registered scenes")
     ls.set_defaults(func=_list)

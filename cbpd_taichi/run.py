@@ -83,11 +83,14 @@ def _to_plain(o):
     return o
 
 
-def save_state(path: Path, solver, damage: np.ndarray):
-    """Compact state for re-rendering: float32 displacement, velocity, energy density, damage."""
-    np.savez_compressed(path, t=solver.t, u=solver.displacements().astype(np.float32),
-                        v=solver.velocities().astype(np.float32),
-                        W=solver.strain_energy_density().astype(np.float32), damage=damage.astype(np.float32))
+def save_state(path: Path, solver, damage: np.ndarray) -> dict:
+    """Compact state for re-rendering: float32 displacement [m], velocity [m/s],
+    strain-energy density [J/m^3] and damage; returns the arrays as saved."""
+    state = {"t": np.float64(solver.t), "u": solver.displacements().astype(np.float32),
+             "v": solver.velocities().astype(np.float32),
+             "W": solver.strain_energy_density().astype(np.float32), "damage": damage.astype(np.float32)}
+    np.savez_compressed(path, **state)
+    return state
 
 
 class Runner:
@@ -103,6 +106,7 @@ class Runner:
         self.quiet, self.progress = quiet, progress
         self.render = render  # callable(runner, frame_index, damage) or None
         self.arch, self.precision = arch, precision
+        self.render_time = 0.0
 
     # ------------------------------------------------------------------
     def run(self) -> dict:
@@ -162,9 +166,11 @@ class Runner:
 
         def frame_out(damage):
             nonlocal frame
-            save_state(self.dir / "states" / f"state_{frame:04d}.npz", solver, damage)
+            state = save_state(self.dir / "states" / f"state_{frame:04d}.npz", solver, damage)
             if self.render is not None:
-                self.render(self, frame, damage)
+                t_r = time.perf_counter()
+                self.render(self, frame, state)
+                self.render_time += time.perf_counter() - t_r
             frame += 1
 
         damage = damage0
@@ -233,7 +239,7 @@ class Runner:
             "scene": sc["name"], "status": status,
             "n_particles": spec.n, "n_bonds": fam.n_bonds // 2,
             "dt": solver.dt, "dt_stable": self.dt_stable, "n_steps": solver.n_steps, "t_end": solver.t,
-            "wall_time_s": wall, "compile_and_first_chunk_s": compile_s,
+            "wall_time_s": wall, "compile_and_first_chunk_s": compile_s, "render_time_s": self.render_time,
             "t_crack_init": tracker.t_init,
             "crack_speed_max": float(max(tracker.speeds)) if tracker.speeds else 0.0,
             "t_branch": tracker.t_branch,

@@ -1,0 +1,97 @@
+"""Frames of a run: PNGs per field into ``frames/``, a looping GIF at the end, MP4
+when imageio-ffmpeg is installed. Frames are drawn from the saved states
+(``states/state_XXXX.npz``), so ``python -m cbpd_taichi render RUN_DIR`` redraws
+exactly what the run drew, or other fields and settings."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def field_of(state: dict, field: str) -> np.ndarray:
+    """Raw values of ``field`` from a saved state (SI units)."""
+    if field == "damage":
+        return state["damage"]
+    if field == "energy":
+        return state["W"]
+    if field == "displacement":
+        return np.linalg.norm(state["u"], axis=1)
+    if field == "ux":
+        return state["u"][:, 0]
+    if field == "uy":
+        return state["u"][:, 1]
+    if field == "velocity":
+        return np.linalg.norm(state["v"], axis=1)
+    raise ValueError(f"unknown field {field!r}")
+
+
+def default_size(x: np.ndarray, width: int = 960) -> tuple[int, int]:
+    span = np.ptp(x, axis=0)
+    aspect = span[1] / max(span[0], 1e-30)
+    # room for the colour bar on the right and the header line
+    h = int(np.clip(round((width - 140) * aspect + 60), 240, 1.2 * width))
+    return width, h + (h % 2)
+
+
+class FrameWriter:
+    """The run's render hook: ``__call__(runner, index, state)`` per saved state,
+    ``finish(runner)`` writes the GIFs (and MP4s)."""
+
+    def __init__(self, scene: dict, spec, *, renderer: str = "auto", quiet: bool = False, size=None,
+                 fields=None, magnification=None, out_dir: Path | None = None):
+        from .render import Renderer
+
+        self.x = spec.x
+        self.dx = spec.dx
+        self.name = scene["name"]
+        self.fields = list(fields or scene["output"]["fields"])
+        self.mag = float(scene["output"]["magnification"] if magnification is None else magnification)
+        self.size = tuple(size) if size else default_size(spec.x)
+        self.renderer = Renderer(size=self.size, backend=renderer)
+        lo, hi = spec.x.min(axis=0), spec.x.max(axis=0)
+        m = 0.04 * max(hi - lo) + 2 * spec.dx
+        self.bounds = (lo[0] - m, hi[0] + m, lo[1] - m, hi[1] + m)
+        self.out_dir = out_dir
+        self.files: dict[str, list[Path]] = {f: [] for f in self.fields}
+        if not quiet:
+            print(self.renderer.reason)
+
+    def draw(self, state: dict, field: str) -> np.ndarray:
+        from .render import deformed
+
+        pos = deformed(self.x, state["u"].astype(np.float64), self.mag)
+        return self.renderer.frame(pos, field_of(state, field), field=field, dx=self.dx, t=float(state["t"]),
+                                   bounds=self.bounds)
+
+    def __call__(self, runner, index: int, state: dict):
+        out = (self.out_dir or runner.dir / "frames")
+        out.mkdir(parents=True, exist_ok=True)
+        for f in self.fields:
+            p = out / f"{f}_{index:04d}.png"
+            self.renderer.save_png(self.draw(state, f), p)
+            self.files[f].append(p)
+
+    def finish(self, runner=None):
+        from .render import write_gif, write_mp4
+
+        base = self.out_dir.parent if self.out_dir else runner.dir
+        written = []
+        for k, f in enumerate(self.fields):
+            if not self.files[f]:
+                continue
+            stem = self.name if k == 0 else f"{self.name}_{f}"
+            write_gif(self.files[f], base / f"{stem}.gif", fps=5)
+            written.append(base / f"{stem}.gif")
+            if write_mp4(self.files[f], base / f"{stem}.mp4", fps=5):
+                written.append(base / f"{stem}.mp4")
+        return written
+
+
+def load_states(run_dir: Path) -> list[tuple[Path, dict]]:
+    out = []
+    for p in sorted((Path(run_dir) / "states").glob("state_*.npz")):
+        with np.load(p) as d:
+            out.append((p, {k: d[k] for k in d.files}))
+    return out
