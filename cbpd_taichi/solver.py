@@ -120,6 +120,8 @@ class Solver:
         self.S1 = ti.field(r, n)
         self.S2 = ti.field(r, n)
         self.psi = ti.field(r, n)
+        self.rot = ti.Vector.field(2, r, n)  # (cos psi, sin psi)
+        self.Sp = ti.Vector.field(3, r, n)  # S0, S1, S2 of the previous step, in the current psi frame
         self.W = ti.field(r, n)
         self.work = ti.field(ti.f64, n)
         self.diss = ti.field(ti.f64, n)
@@ -175,6 +177,8 @@ class Solver:
             fld.fill(0)
         for fld in (self.psi, self.work, self.diss, self.W):
             fld.fill(0)
+        self.rot.fill(0)
+        self._init_rot()
         if self.n_bonds:
             self.state.from_numpy((~self.spec.cut).astype(np.uint8))
         self.t = 0.0
@@ -182,8 +186,13 @@ class Solver:
         self._initial_forces()
 
     def _initial_forces(self):
-        self._sums()
+        self.geometry_pass(fail=False)
         self._forces_only()
+
+    @ti.kernel
+    def _init_rot(self):
+        for i in range(self.n):
+            self.rot[i] = ti.Vector([ti.cos(self.psi[i]), ti.sin(self.psi[i])])
 
     # ------------------------------------------------------------------ helpers
     @ti.func
@@ -229,35 +238,99 @@ class Solver:
                 vi = vnew
             self.v[i] = vi
             self.u[i] += dt * vi
-            if self.S0[i] > 0:
-                self.psi[i] = _wrap(self.psi[i] + self.S1[i] / self.S0[i])
+            if ti.static(self.model == "cbpd"):
+                sp = self.Sp[i]
+                if sp[0] > 0:
+                    dpsi = sp[1] / sp[0]
+                    psi = _wrap(self.psi[i] + dpsi)
+                    self.psi[i] = psi
+                    self.rot[i] = ti.Vector([ti.cos(psi), ti.sin(psi)])
+                    # the previous sums, seen from the new reference rotation
+                    self.Sp[i] = ti.Vector([sp[0], sp[1] - dpsi * sp[0], sp[2] - 2 * dpsi * sp[1] + dpsi * dpsi * sp[0]])
 
     @ti.kernel
-    def _sums(self):
-        """Bond rotations dphi and the sums S0, S1, S2 (physics notes sec. 3)."""
+    def _sums(self, fail: ti.template(), dt: ti.f64):
+        """Bond rotations dphi and the sums S0, S1, S2 (physics notes sec. 3); with
+        ``fail``, first the energy-based failure of each bond (Eqs. 39-42) with its
+        bond-pair part from the previous step's sums, so that the forces of this step
+        already lack the broken bonds. The energy booked as dissipated is the mean of
+        what the broken bonds held at the start and at the end of the step (the force
+        of the first half step still came from them), which keeps the energy balance
+        second order in dt."""
         for i in range(self.n):
             s0 = ti.cast(0.0, self.real)
             s1 = ti.cast(0.0, self.real)
             s2 = ti.cast(0.0, self.real)
+            a0 = ti.cast(0.0, self.real)
+            a1 = ti.cast(0.0, self.real)
+            a2 = ti.cast(0.0, self.real)
+            o0 = ti.cast(0.0, self.real)
+            o1 = ti.cast(0.0, self.real)
+            o2 = ti.cast(0.0, self.real)
+            e_diss = ti.cast(0.0, self.real)
             xi_i = self.X[i]
             ui = self.u[i]
-            psi = self.psi[i]
-            cs, sn = ti.cos(psi), ti.sin(psi)
+            psi_i = self.psi[i]
             for b in range(self.row_ptr[i], self.row_ptr[i + 1]):
                 if self.state[b]:
                     j = self.col[b]
-                    xi = self.X[j] - xi_i
-                    y = xi + self.u[j] - ui
-                    yr = ti.Vector([cs * y[0] + sn * y[1], cs * y[1] - sn * y[0]])  # y turned by -psi
-                    d = _angle(_cross(xi, yr), xi.dot(yr))
-                    self.phi[b] = d
+                    # the bond seen from its lower-index end, so both ends compute the
+                    # failure decision from identical numbers
+                    lo, hi = i, j
+                    if j < i:
+                        lo, hi = j, i
+                    xi = self.X[hi] - self.X[lo]
+                    y = xi + self.u[hi] - self.u[lo]
+                    cs = self.rot[lo]
+                    yr = ti.Vector([cs[0] * y[0] + cs[1] * y[1], cs[0] * y[1] - cs[1] * y[0]])  # turned by -psi_lo
+                    d_lo = _angle(_cross(xi, yr), xi.dot(yr))
+                    d_hi = _wrap1(d_lo + _wrap1(self.psi[lo] - self.psi[hi]))
+                    d = d_lo if i == lo else d_hi
                     w = self.wgt[b]
-                    s0 += w
-                    s1 += w * d
-                    s2 += w * d * d
+                    broke = False
+                    if ti.static(fail):
+                        if self.breakable[i] and self.breakable[j]:
+                            L = xi.norm()
+                            s = (y.norm() - L) / L
+                            pl, ph = self.Sp[lo], self.Sp[hi]
+                            q = (pl[2] - 2 * d_lo * pl[1] + d_lo * d_lo * pl[0]) + (
+                                ph[2] - 2 * d_hi * ph[1] + d_hi * d_hi * ph[0])
+                            crit = 0.5 * self.c_n * s * s * L + 0.25 * self.k_t * q > self.w_c
+                            if ti.static(self.tension_only):
+                                crit = crit and s > 0
+                            if crit:
+                                self.state[b] = ti.u8(0)
+                                broke = True
+                                # the bond at the start of the step: u_old = u - dt v_half
+                                yo = y - dt * (self.v[hi] - self.v[lo])
+                                so = (yo.norm() - L) / L
+                                yor = ti.Vector([cs[0] * yo[0] + cs[1] * yo[1], cs[0] * yo[1] - cs[1] * yo[0]])
+                                do_lo = _angle(_cross(xi, yor), xi.dot(yor))
+                                do = do_lo if i == lo else _wrap1(do_lo + _wrap1(self.psi[lo] - self.psi[hi]))
+                                e_diss += 0.125 * self.c_n * L * (s * s + so * so) * w
+                                a0 += w
+                                a1 += w * d
+                                a2 += w * d * d
+                                o1 += w * do
+                                o2 += w * do * do
+                    if not broke:
+                        self.phi[b] = d
+                        s0 += w
+                        s1 += w * d
+                        s2 += w * d * d
             self.S0[i] = s0
             self.S1[i] = s1
             self.S2[i] = s2
+            if ti.static(fail):
+                if a0 > 0:
+                    full = (s0 + a0) * (s2 + a2) - (s1 + a1) * (s1 + a1)
+                    new = s0 * s2 - s1 * s1
+                    sp = self.Sp[i]  # the sums at the start of the step, with and without the broken bonds
+                    o0 = a0
+                    full_o = sp[0] * sp[2] - sp[1] * sp[1]
+                    new_o = (sp[0] - o0) * (sp[2] - o2) - (sp[1] - o1) * (sp[1] - o1)
+                    e_diss += 0.25 * self.k_t * ((full - new) + (full_o - new_o))
+                    self.diss[i] += self.vol[i] * e_diss
 
     @ti.kernel
     def _alg1_pairs(self):
@@ -313,15 +386,13 @@ class Solver:
 
     @ti.func
     def _internal(self, p, fail: ti.template()):
-        """Force density on p [N/m^3], its strain-energy density [J/m^3]; with
-        ``fail``, bonds whose energy exceeds w_c break (Eqs. 39-42) and the energy
-        they held is booked as dissipated."""
+        """Force density on p [N/m^3] and its strain-energy density [J/m^3]. With
+        ``fail``: bond-based PD breaks over-stretched bonds here, before their force is
+        used; the Algorithm-1 reference breaks them for the next step. (The O(N) model
+        breaks bonds in ``_sums``.)"""
         f = ti.Vector([0.0, 0.0], self.real)
         e_str = ti.cast(0.0, self.real)
         e_diss = ti.cast(0.0, self.real)
-        b0s0 = ti.cast(0.0, self.real)
-        b0s1 = ti.cast(0.0, self.real)
-        b0s2 = ti.cast(0.0, self.real)
         xp = self.X[p]
         up = self.u[p]
         kt = self.k_t
@@ -334,38 +405,31 @@ class Solver:
                 L = xi.norm()
                 ly = y.norm()
                 s = (ly - L) / L
-                e = y / ly
                 w = self.wgt[b]
-                fb = cn * s * e
                 e_bond = 0.5 * cn * s * s * L
-                if ti.static(self.model != "bond_based"):
-                    g_pj, g_jp, q_p, q_j = self._bond_terms(p, b, j)
-                    fb += kt * (g_pj + g_jp) / ly * ti.Vector([-e[1], e[0]])
-                    e_bond += 0.25 * kt * (q_p + q_j)
-                f += w * fb
-                e_str += 0.25 * cn * L * s * s * w
-                if ti.static(fail):
+                use = True
+                if ti.static(fail and self.model == "bond_based"):
                     crit = e_bond > self.w_c
                     if ti.static(self.tension_only):
                         crit = crit and s > 0
                     if crit and self.breakable[p] and self.breakable[j]:
                         self.state[b] = ti.u8(0)
                         e_diss += 0.25 * cn * L * s * s * w
-                        if ti.static(self.model == "cbpd"):
-                            d = self.phi[b]
-                            b0s0 += w
-                            b0s1 += w * d
-                            b0s2 += w * d * d
+                        use = False
+                if use:
+                    e = y / ly
+                    fb = cn * s * e
+                    if ti.static(self.model != "bond_based"):
+                        g_pj, g_jp, q_p, q_j = self._bond_terms(p, b, j)
+                        fb += kt * (g_pj + g_jp) / ly * ti.Vector([-e[1], e[0]])
+                        e_bond += 0.25 * kt * (q_p + q_j)
+                    f += w * fb
+                    e_str += 0.25 * cn * L * s * s * w
+                    if ti.static(fail and self.model == "algorithm1"):
+                        if e_bond > self.w_c and self.breakable[p] and self.breakable[j]:
+                            self.state[b] = ti.u8(0)
         if ti.static(self.model == "cbpd"):
-            s0, s1, s2 = self.S0[p], self.S1[p], self.S2[p]
-            a_old = s0 * s2 - s1 * s1
-            e_str += 0.5 * kt * a_old
-            if ti.static(fail):
-                if b0s0 > 0:
-                    s0 -= b0s0
-                    s1 -= b0s1
-                    s2 -= b0s2
-                    e_diss += 0.5 * kt * (a_old - (s0 * s2 - s1 * s1))
+            e_str += 0.5 * kt * (self.S0[p] * self.S2[p] - self.S1[p] * self.S1[p])
         elif ti.static(self.model == "algorithm1"):
             a2 = ti.cast(0.0, self.real)
             for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
@@ -379,6 +443,8 @@ class Solver:
         for p in range(self.n):
             f, e_str, _ = self._internal(p, False)
             self.W[p] = e_str
+            if ti.static(self.model == "cbpd"):
+                self.Sp[p] = ti.Vector([self.S0[p], self.S1[p], self.S2[p]])
             self.bext[p] = self._body_force(p, 0.0)
             self.acc[p] = (f + self.bext[p]) / self.rho
 
@@ -395,6 +461,8 @@ class Solver:
                 f, e_str, e_diss = self._internal(p, False)
             self.W[p] = e_str
             self.diss[p] += self.vol[p] * e_diss
+            if ti.static(self.model == "cbpd"):
+                self.Sp[p] = ti.Vector([self.S0[p], self.S1[p], self.S2[p]])
             b_new = self._body_force(p, t_new)
             vh = self.v[p]
             # trapezoidal work of the external body force over the drift dt * v_half
@@ -537,7 +605,7 @@ class Solver:
         rates per unit fictitious time). No bond failure."""
         dt = self.dt
         if not getattr(self, "_adr_ready", False):
-            self._sums()
+            self.geometry_pass()
             self._adr_lambda()
             self.v.fill(0)
             self._adr_ready = True
@@ -564,10 +632,10 @@ class Solver:
         return {"free": free, "constrained": cons, "relative": free / cons if cons > 0 else float("nan")}
 
     # ------------------------------------------------------------------ public
-    def geometry_pass(self):
+    def geometry_pass(self, fail: bool = False):
         """Bond rotations and sums of the current state (first pass of a step)."""
         if self.model == "cbpd":
-            self._sums()
+            self._sums(fail, self.dt)
         elif self.model == "algorithm1":
             self._alg1_pairs()
 
@@ -576,17 +644,14 @@ class Solver:
         dt = self.dt
         for _ in range(n):
             self._kick_drift(dt, self.t + 0.5 * dt)
-            self.geometry_pass()
+            self.geometry_pass(fail)
             self._forces_kick(dt, self.t + dt, int(fail))
             self.t += dt
             self.n_steps += 1
 
     def compute_forces(self) -> np.ndarray:
         """Force densities [N/m^3] of the current displacement (no failure), (n, 2)."""
-        if self.model == "cbpd":
-            self._sums()
-        elif self.model == "algorithm1":
-            self._alg1_pairs()
+        self.geometry_pass(fail=False)
         self._forces_only()
         return self.acc.to_numpy().astype(np.float64) * self.rho - self.bext.to_numpy()
 

@@ -1,0 +1,148 @@
+"""End to end through the command line (subprocesses, as a user runs it)."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from cbpd_taichi import registry
+
+DATA = Path(__file__).parent / "data"
+SUMMARY_KEYS = {"scene", "status", "n_particles", "n_bonds", "dt", "n_steps", "t_end", "wall_time_s",
+                "t_crack_init", "crack_speed_max", "t_branch", "n_fragments", "broken_bond_fraction", "energy",
+                "energy_balance_error", "versions"}
+
+
+def cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "cbpd_taichi", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, timeout=600)
+
+
+def test_list_shows_the_paper_scenes():
+    r = cli("list")
+    assert r.returncode == 0
+    for name in ("notched_beam", "crack_branching", "cylinder", "plate_hole"):
+        assert name in r.stdout
+
+
+def test_unknown_scene_lists_choices(tmp_path):
+    r = cli("scene", "notched_bem", "--out", tmp_path / "run")
+    assert r.returncode == 2
+    assert "did you mean 'notched_beam'" in r.stderr and "crack_branching" in r.stderr
+    assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize("name", sorted(registry.available()))
+def test_every_registered_scene_runs_a_few_steps(name, tmp_path):
+    path = registry.available()[name]
+    raw = yaml.safe_load(path.read_text())
+    few = 5 * (raw["time"]["t_end"] / raw["time"].get("adr_steps", 1) if raw["time"].get("solver") == "adr"
+               else 1e-7)
+    out = tmp_path / "run"
+    r = cli("scene", name, "--t-end", few, "--no-render", "--quiet", "--out", out)
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert SUMMARY_KEYS <= set(s)
+    assert s["status"] == "ok" and s["n_steps"] >= 1
+    assert all(np.isfinite(v) for v in s["energy"].values())
+    hist = (out / "history.csv").read_text().splitlines()
+    assert hist[0].startswith("t [s],kinetic [J],strain [J],external_work [J],dissipated [J],broken_bonds")
+    assert len(hist) >= 2
+    cfg = yaml.safe_load((out / "config.yaml").read_text())
+    assert cfg["name"] == name and cfg["time"]["t_end"] == pytest.approx(few)
+
+
+def test_run_folder_frames_gif_and_rerender(tmp_path):
+    import imageio.v3 as iio
+
+    out = tmp_path / "run"
+    r = cli("scene", DATA / "tiny.yaml", "--out", out, "--renderer", "raster", "--quiet")
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "ok" and s["broken_bond_fraction"] > 0
+    assert s["energy_balance_error"] < 0.05
+    frames = sorted((out / "frames").glob("damage_*.png"))
+    assert len(frames) == 4  # 3 frames over the run plus the initial state
+    gif = iio.imread(out / "tiny.gif", index=None)
+    assert gif.shape[0] == 4
+    assert (out / "tiny_uy.gif").exists()
+    # re-render the saved states: the last frame is reproduced exactly
+    r2 = cli("render", out, "--renderer", "raster", "--quiet")
+    assert r2.returncode == 0, r2.stderr
+    a = iio.imread(frames[-1])
+    b = iio.imread(out / "render" / frames[-1].name)
+    assert a.shape == b.shape and np.array_equal(a, b)
+    # other settings, without re-running the physics
+    r3 = cli("render", out, "--field", "energy", "--magnification", "1", "--out", tmp_path / "e", "--quiet",
+             "--renderer", "raster")
+    assert r3.returncode == 0, r3.stderr
+    assert len(list((tmp_path / "e").glob("energy_*.png"))) == 4
+
+
+def test_existing_out_is_refused_without_force(tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "keep.txt").write_text("precious")
+    r = cli("scene", DATA / "tiny.yaml", "--out", out, "--no-render", "--quiet")
+    assert r.returncode == 2 and "--force" in r.stderr
+    assert (out / "keep.txt").read_text() == "precious" and len(list(out.iterdir())) == 1
+
+
+BAD = [
+    ("typo", {"material": {"Ee": 1}}, "material.Ee", "did you mean 'E'"),
+    ("wrong type", {"lattice": {"dx": "fine"}}, "lattice.dx", "number"),
+    ("wrong unit", {"material": {"E": "30 mm"}}, "material.E", "Pa"),
+    ("missing material", {"material": None}, "material", "missing"),
+    ("empty region", {"boundary": [{"type": "fixed", "region": {"type": "rectangle", "x": [1.0, 2.0]}}]},
+     "boundary[0].region", "selects no particle"),
+    ("nu too large", {"material": {"nu": 0.5}}, "material.nu", "< 0.5"),
+    ("nu beyond lattice limit", {"material": {"nu": 0.36}}, "nu", "stability limit"),
+    ("E <= 0", {"material": {"E": -1.0}}, "material.E", "> 0"),
+    ("delta below spacing", {"horizon": {"m": 0.5}}, "horizon.m", ">= 1"),
+    ("dt above stable", {"time": {"dt": 1e-5, "safety": None}}, "time.dt", "stable time step"),
+    ("crack outside", {"geometry": {"cracks": [{"from": [1.0, 1.0], "to": [2.0, 1.0]}]}}, "geometry.cracks[0]",
+     "cuts no bond"),
+]
+
+
+def _merge(base, over):
+    for k, v in over.items():
+        if v is None:
+            base.pop(k, None)
+        elif isinstance(v, dict) and isinstance(base.get(k), dict):
+            _merge(base[k], v)
+        else:
+            base[k] = v
+    return base
+
+
+@pytest.mark.parametrize("case,over,key,text", BAD, ids=[b[0] for b in BAD])
+def test_bad_scene_files_give_documented_errors(case, over, key, text, tmp_path):
+    raw = yaml.safe_load((DATA / "tiny.yaml").read_text())
+    p = tmp_path / "bad.yaml"
+    p.write_text(yaml.safe_dump(_merge(raw, over)))
+    out = tmp_path / "run"
+    r = cli("scene", p, "--out", out, "--no-render", "--quiet")
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert key in r.stderr and text in r.stderr and str(p) in r.stderr
+    assert not out.exists()
+
+
+def test_overrides_are_validated(tmp_path):
+    r = cli("scene", DATA / "tiny.yaml", "--set", "material.nuu=0.3", "--out", tmp_path / "run")
+    assert r.returncode == 2 and "material.nuu" in r.stderr and "did you mean 'nu'" in r.stderr
+
+
+def test_calibrate_json_and_refusal():
+    r = cli("calibrate", "--E", "31.37e9", "--nu", "0.2", "--dx", "0.001", "--json")
+    assert r.returncode == 0
+    d = json.loads(r.stdout)
+    for k in ("c_n", "k_t", "w_c", "nu_stable_max", "E_eff", "nu_eff", "shear_anisotropy"):
+        assert k in d
+    assert d["E_eff"] == pytest.approx(31.37e9, rel=1e-6) and d["nu_eff"] == pytest.approx(0.2, abs=1e-6)
+    r = cli("calibrate", "--E", "31.37e9", "--nu", "0.4", "--dx", "0.001")
+    assert r.returncode == 2 and "stability limit" in r.stderr and r.stdout == ""
