@@ -26,7 +26,7 @@ The default ``y0, y1`` put the loaded edges at the middle of the three extra par
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -154,7 +154,9 @@ class PlateHoleSolution:
         self._geo_elem = m.elem()
         self._geo_nodes = m.doflocs[:, m.dofs.element_dofs]  # (2, nloc, nt)
         self._curved = not getattr(m, "affine", True)
-        self._sub = [(bs, self.u[ix]) for bs, ix in zip(self.basis.split_bases(), self.basis.split_indices())]
+        self._sub = [
+            (bs, self.u[ix]) for bs, ix in zip(self.basis.split_bases(), self.basis.split_indices(), strict=True)
+        ]
 
     # -- point location
     def _affine_ref(self, x, cells):
@@ -285,7 +287,7 @@ def solve_plate_hole(
     """
     skfem = _skfem()
     from scipy.sparse.linalg import splu
-    from skfem.helpers import ddot, eye, sym_grad, trace
+    from skfem.helpers import ddot, sym_grad, trace
 
     if order not in (1, 2):
         raise ValueError("order must be 1 or 2")
@@ -307,8 +309,6 @@ def solve_plate_hole(
             doflocs = mesh2.doflocs.copy()
             v = doflocs[:, D] - c
             doflocs[:, D] = c + radius * v / np.linalg.norm(v, axis=0)
-            from dataclasses import replace
-
             mesh = replace(mesh2, doflocs=doflocs)
     else:
         elem = skfem.ElementTriP1()
@@ -327,7 +327,8 @@ def solve_plate_hole(
     d_bot = basis.get_dofs(bot).all("u^2")
     mids = []
     for yy in (y0, y1):
-        dist = np.hypot(mesh.p[0] - 0.5 * W, mesh.p[1] - yy)
+        vert = mesh.p[:, : mesh.nvertices]  # (for MeshTri2, p also holds the edge nodes)
+        dist = np.hypot(vert[0] - 0.5 * W, vert[1] - yy)
         node = int(np.argmin(dist))
         if dist[node] > scale:
             raise RuntimeError("mesh has no node at the edge midpoint")  # pragma: no cover
@@ -344,9 +345,18 @@ def solve_plate_hole(
     edges = mesh.p[:, mesh.facets]
     h_max = float(np.max(np.linalg.norm(edges[:, 0] - edges[:, 1], axis=0)))
     params = dict(
-        E=float(E), nu=float(nu), width=W, y0=float(y0), y1=float(y1),
-        center=tuple(float(c) for c in center), radius=None if radius is None else float(radius),
-        u_edge=float(u_edge), plane=plane, h_target=float(h), order=order, curved=bool(curved),
+        E=float(E),
+        nu=float(nu),
+        width=W,
+        y0=float(y0),
+        y1=float(y1),
+        center=tuple(float(c) for c in center),
+        radius=None if radius is None else float(radius),
+        u_edge=float(u_edge),
+        plane=plane,
+        h_target=float(h),
+        order=order,
+        curved=bool(curved),
     )
     return PlateHoleSolution(mesh=mesh, basis=basis, u=u, h=h_max, n_dofs=int(basis.N), order=order, params=params)
 

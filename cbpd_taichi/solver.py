@@ -29,6 +29,9 @@ import taichi as ti
 from .model import TIME_FUNCTIONS, Specimen
 
 PI = math.pi
+# series of atan: t (1 - z/3 + z^2/5 - ...), z = t^2, as literal constants (a division
+# inside a kernel is not folded and would cost more than the whole series)
+_A3, _A5, _A7, _A9, _A11, _A13, _A15 = (1.0 / 3, 1.0 / 5, 1.0 / 7, 1.0 / 9, 1.0 / 11, 1.0 / 13, 1.0 / 15)
 
 
 @ti.func
@@ -44,13 +47,17 @@ def _cross(a, b):
 
 @ti.func
 def _angle(cr, dt):
-    """atan2(cr, dt): for small angles (|cr| < 0.1 dt, the usual case) the series of
-    atan to t^15 (error < 1e-17), else the library atan2 (several times slower)."""
+    """atan2(cr, dt). Bond rotations are small: for |t| = |cr/dt| < 0.01 the series of
+    atan to t^7 (truncation < t^9/9 < 1e-19), below 0.1 to t^15 (< 1e-18), else the
+    library atan2 (several times slower)."""
     a = cr * 0.0
-    if dt > 0 and ti.abs(cr) < 0.1 * dt:
+    at = ti.abs(cr)
+    if dt > 0 and at < 0.1 * dt:
         t = cr / dt
         z = t * t
-        p = ((((((-z / 15 + 1 / 13) * z - 1 / 11) * z + 1 / 9) * z - 1 / 7) * z + 1 / 5) * z - 1 / 3) * z + 1
+        p = ((-_A7 * z + _A5) * z - _A3) * z + 1.0
+        if at > 0.01 * dt:
+            p = ((((((-_A15 * z + _A13) * z - _A11) * z + _A9) * z - _A7) * z + _A5) * z - _A3) * z + 1.0
         a = t * p
     else:
         a = ti.atan2(cr, dt)
@@ -79,7 +86,6 @@ class Solver:
     * ``vol`` (n,) volumes [m^3]; ``rho`` density [kg/m^3] (scalar)
     * ``row_ptr`` (n+1,) i32, ``col`` (n_bonds,) i32, ``wgt`` (n_bonds,) w_ij = beta V_j [m^3],
       ``rev`` (n_bonds,) i32 reverse bond, ``state`` (n_bonds,) u8 1 = intact
-    * ``phi`` (n_bonds,) bond rotation relative to ``psi`` of the owner [rad]
     * ``S0`` [m^3], ``S1`` [m^3 rad], ``S2`` [m^3 rad^2] (n,) bond-pair sums;
       ``psi`` (n,) reference rotation of each particle [rad]
     * ``W`` (n,) strain-energy density [J/m^3]; ``work`` (n,) external work [J];
@@ -112,16 +118,18 @@ class Solver:
         self.vol = ti.field(r, n)
         self.row_ptr = ti.field(ti.i32, n + 1)
         self.col = ti.field(ti.i32, max(nb, 1))
-        self.wgt = ti.field(r, max(nb, 1))
+        # neighbour volumes in f32 (the step is memory bound; the same values serve
+        # energy, forces and calibration checks, so they stay consistent)
+        self.wgt = ti.field(ti.f32, max(nb, 1))
+        self.blen = ti.field(r, max(nb, 1))  # reference bond length |xi| [m]
+        self.phi = ti.field(r, max(nb, 1))  # bond rotation relative to the owner's psi [rad]
         self.rev = ti.field(ti.i32, max(nb, 1))
         self.state = ti.field(ti.u8, max(nb, 1))
-        self.phi = ti.field(r, max(nb, 1))
-        self.S0 = ti.field(r, n)
-        self.S1 = ti.field(r, n)
-        self.S2 = ti.field(r, n)
-        self.psi = ti.field(r, n)
-        self.rot = ti.Vector.field(2, r, n)  # (cos psi, sin psi)
-        self.Sp = ti.Vector.field(3, r, n)  # S0, S1, S2 of the previous step, in the current psi frame
+        # packed per-particle angle state, one gather per neighbour:
+        # A = (S0, S1, S2, psi) of this step; Sp = (S0, S1, S2) of the previous step in
+        # the current psi frame, and psi
+        self.A = ti.Vector.field(4, r, n)
+        self.Sp = ti.Vector.field(4, r, n)
         self.W = ti.field(r, n)
         self.work = ti.field(ti.f64, n)
         self.diss = ti.field(ti.f64, n)
@@ -156,7 +164,10 @@ class Solver:
         self.row_ptr.from_numpy(f.row_ptr.astype(np.int32))
         if self.n_bonds:
             self.col.from_numpy(f.col.astype(np.int32))
-            self.wgt.from_numpy((f.beta * s.vol[f.col]).astype(rt))
+            self.wgt.from_numpy((f.beta * s.vol[f.col]).astype(np.float32))
+            xi = s.x[f.col] - s.x[f.rows()]
+            self.blen.from_numpy(np.sqrt(np.einsum("ij,ij->i", xi, xi)).astype(rt))
+
             self.rev.from_numpy(f.rev.astype(np.int32))
             self.state.from_numpy((~s.cut).astype(np.uint8))
         self.breakable.from_numpy((~s.nofail).astype(np.uint8))
@@ -175,10 +186,9 @@ class Solver:
         """Zero displacement, velocity and accumulators; restore the initial bonds."""
         for fld in (self.u, self.v, self.acc, self.bext):
             fld.fill(0)
-        for fld in (self.psi, self.work, self.diss, self.W):
+        for fld in (self.A, self.Sp, self.work, self.diss, self.W):
             fld.fill(0)
-        self.rot.fill(0)
-        self._init_rot()
+
         if self.n_bonds:
             self.state.from_numpy((~self.spec.cut).astype(np.uint8))
         self.t = 0.0
@@ -189,10 +199,6 @@ class Solver:
         self.geometry_pass(fail=False)
         self._forces_only()
 
-    @ti.kernel
-    def _init_rot(self):
-        for i in range(self.n):
-            self.rot[i] = ti.Vector([ti.cos(self.psi[i]), ti.sin(self.psi[i])])
 
     # ------------------------------------------------------------------ helpers
     @ti.func
@@ -242,11 +248,10 @@ class Solver:
                 sp = self.Sp[i]
                 if sp[0] > 0:
                     dpsi = sp[1] / sp[0]
-                    psi = _wrap(self.psi[i] + dpsi)
-                    self.psi[i] = psi
-                    self.rot[i] = ti.Vector([ti.cos(psi), ti.sin(psi)])
+                    psi = _wrap(sp[3] + dpsi)
                     # the previous sums, seen from the new reference rotation
-                    self.Sp[i] = ti.Vector([sp[0], sp[1] - dpsi * sp[0], sp[2] - 2 * dpsi * sp[1] + dpsi * dpsi * sp[0]])
+                    self.Sp[i] = ti.Vector([sp[0], sp[1] - dpsi * sp[0], sp[2] - 2 * dpsi * sp[1] + dpsi * dpsi * sp[0],
+                                            psi])
 
     @ti.kernel
     def _sums(self, fail: ti.template(), dt: ti.f64):
@@ -270,31 +275,28 @@ class Solver:
             e_diss = ti.cast(0.0, self.real)
             xi_i = self.X[i]
             ui = self.u[i]
-            psi_i = self.psi[i]
+            sp_i = self.Sp[i]
+            psi_i = sp_i[3]
             for b in range(self.row_ptr[i], self.row_ptr[i + 1]):
                 if self.state[b]:
                     j = self.col[b]
-                    # the bond seen from its lower-index end, so both ends compute the
-                    # failure decision from identical numbers
-                    lo, hi = i, j
-                    if j < i:
-                        lo, hi = j, i
-                    xi = self.X[hi] - self.X[lo]
-                    y = xi + self.u[hi] - self.u[lo]
-                    cs = self.rot[lo]
-                    yr = ti.Vector([cs[0] * y[0] + cs[1] * y[1], cs[0] * y[1] - cs[1] * y[0]])  # turned by -psi_lo
-                    d_lo = _angle(_cross(xi, yr), xi.dot(yr))
-                    d_hi = _wrap1(d_lo + _wrap1(self.psi[lo] - self.psi[hi]))
-                    d = d_lo if i == lo else d_hi
-                    w = self.wgt[b]
+                    xi = self.X[j] - xi_i
+                    y = xi + self.u[j] - ui
+                    # the bond's rotation: bitwise the same seen from either end (cross and
+                    # dot products are unchanged when both vectors flip), so both ends take
+                    # the same failure decision; then relative to each end's psi
+                    r = _angle(_cross(xi, y), xi.dot(y))
+                    d = _wrap1(r - psi_i)
+                    w = ti.cast(self.wgt[b], self.real)
                     broke = False
                     if ti.static(fail):
                         if self.breakable[i] and self.breakable[j]:
-                            L = xi.norm()
+                            L = self.blen[b]
                             s = (y.norm() - L) / L
-                            pl, ph = self.Sp[lo], self.Sp[hi]
-                            q = (pl[2] - 2 * d_lo * pl[1] + d_lo * d_lo * pl[0]) + (
-                                ph[2] - 2 * d_hi * ph[1] + d_hi * d_hi * ph[0])
+                            sp_j = self.Sp[j]
+                            d_j = _wrap1(r - sp_j[3])
+                            q = (sp_i[2] - 2 * d * sp_i[1] + d * d * sp_i[0]) + (
+                                sp_j[2] - 2 * d_j * sp_j[1] + d_j * d_j * sp_j[0])
                             crit = 0.5 * self.c_n * s * s * L + 0.25 * self.k_t * q > self.w_c
                             if ti.static(self.tension_only):
                                 crit = crit and s > 0
@@ -302,11 +304,9 @@ class Solver:
                                 self.state[b] = ti.u8(0)
                                 broke = True
                                 # the bond at the start of the step: u_old = u - dt v_half
-                                yo = y - dt * (self.v[hi] - self.v[lo])
+                                yo = y - dt * (self.v[j] - self.v[i])
                                 so = (yo.norm() - L) / L
-                                yor = ti.Vector([cs[0] * yo[0] + cs[1] * yo[1], cs[0] * yo[1] - cs[1] * yo[0]])
-                                do_lo = _angle(_cross(xi, yor), xi.dot(yor))
-                                do = do_lo if i == lo else _wrap1(do_lo + _wrap1(self.psi[lo] - self.psi[hi]))
+                                do = _wrap1(_angle(_cross(xi, yo), xi.dot(yo)) - psi_i)
                                 e_diss += 0.125 * self.c_n * L * (s * s + so * so) * w
                                 a0 += w
                                 a1 += w * d
@@ -318,9 +318,7 @@ class Solver:
                         s0 += w
                         s1 += w * d
                         s2 += w * d * d
-            self.S0[i] = s0
-            self.S1[i] = s1
-            self.S2[i] = s2
+            self.A[i] = ti.Vector([s0, s1, s2, psi_i])
             if ti.static(fail):
                 if a0 > 0:
                     full = (s0 + a0) * (s2 + a2) - (s1 + a1) * (s1 + a1)
@@ -359,13 +357,13 @@ class Solver:
                             c1 = ti.math.clamp(yj.dot(yk) / (yj.norm() * yk.norm()), -1.0, 1.0)
                             dth = ti.acos(c1) - ti.acos(c0)
                             sgn = ti.math.sign(_cross(yj, yk))
-                            g -= self.wgt[c] * sgn * dth
-                            q += self.wgt[c] * dth * dth
+                            g -= ti.cast(self.wgt[c], self.real) * sgn * dth
+                            q += ti.cast(self.wgt[c], self.real) * dth * dth
                 self.g_alg[b] = g
                 self.q_alg[b] = q
 
     @ti.func
-    def _bond_terms(self, p, b, j):
+    def _bond_terms(self, p, b, j, xi, y):
         """(g_pj, g_jp, Q_p, Q_j) of bond b = p->j from the O(N) sums or Algorithm 1."""
         g_pj = ti.cast(0.0, self.real)
         g_jp = ti.cast(0.0, self.real)
@@ -376,12 +374,13 @@ class Solver:
             g_pj, g_jp = self.g_alg[b], self.g_alg[rb]
             q_p, q_j = self.q_alg[b], self.q_alg[rb]
         elif ti.static(self.model == "cbpd"):
+            ap, aj = self.A[p], self.A[j]
             d_p = self.phi[b]
-            d_j = _wrap1(d_p + _wrap1(self.psi[p] - self.psi[j]))  # the same rotation in j's frame
-            g_pj = self.S0[p] * d_p - self.S1[p]
-            g_jp = self.S0[j] * d_j - self.S1[j]
-            q_p = self.S2[p] - 2 * d_p * self.S1[p] + d_p * d_p * self.S0[p]
-            q_j = self.S2[j] - 2 * d_j * self.S1[j] + d_j * d_j * self.S0[j]
+            d_j = _wrap1(d_p + _wrap1(ap[3] - aj[3]))  # the same rotation in j's frame
+            g_pj = ap[0] * d_p - ap[1]
+            g_jp = aj[0] * d_j - aj[1]
+            q_p = ap[2] - 2 * d_p * ap[1] + d_p * d_p * ap[0]
+            q_j = aj[2] - 2 * d_j * aj[1] + d_j * d_j * aj[0]
         return g_pj, g_jp, q_p, q_j
 
     @ti.func
@@ -402,10 +401,10 @@ class Solver:
                 j = self.col[b]
                 xi = self.X[j] - xp
                 y = xi + self.u[j] - up
-                L = xi.norm()
+                L = self.blen[b]
                 ly = y.norm()
                 s = (ly - L) / L
-                w = self.wgt[b]
+                w = ti.cast(self.wgt[b], self.real)
                 e_bond = 0.5 * cn * s * s * L
                 use = True
                 if ti.static(fail and self.model == "bond_based"):
@@ -420,7 +419,7 @@ class Solver:
                     e = y / ly
                     fb = cn * s * e
                     if ti.static(self.model != "bond_based"):
-                        g_pj, g_jp, q_p, q_j = self._bond_terms(p, b, j)
+                        g_pj, g_jp, q_p, q_j = self._bond_terms(p, b, j, xi, y)
                         fb += kt * (g_pj + g_jp) / ly * ti.Vector([-e[1], e[0]])
                         e_bond += 0.25 * kt * (q_p + q_j)
                     f += w * fb
@@ -429,11 +428,12 @@ class Solver:
                         if e_bond > self.w_c and self.breakable[p] and self.breakable[j]:
                             self.state[b] = ti.u8(0)
         if ti.static(self.model == "cbpd"):
-            e_str += 0.5 * kt * (self.S0[p] * self.S2[p] - self.S1[p] * self.S1[p])
+            a = self.A[p]
+            e_str += 0.5 * kt * (a[0] * a[2] - a[1] * a[1])
         elif ti.static(self.model == "algorithm1"):
             a2 = ti.cast(0.0, self.real)
             for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
-                a2 += self.wgt[b] * self.q_alg[b] * ti.cast(self.state[b], self.real)
+                a2 += ti.cast(self.wgt[b], self.real) * self.q_alg[b] * ti.cast(self.state[b], self.real)
             e_str += 0.25 * kt * a2
         return f, e_str, e_diss
 
@@ -444,7 +444,7 @@ class Solver:
             f, e_str, _ = self._internal(p, False)
             self.W[p] = e_str
             if ti.static(self.model == "cbpd"):
-                self.Sp[p] = ti.Vector([self.S0[p], self.S1[p], self.S2[p]])
+                self.Sp[p] = self.A[p]
             self.bext[p] = self._body_force(p, 0.0)
             self.acc[p] = (f + self.bext[p]) / self.rho
 
@@ -462,7 +462,7 @@ class Solver:
             self.W[p] = e_str
             self.diss[p] += self.vol[p] * e_diss
             if ti.static(self.model == "cbpd"):
-                self.Sp[p] = ti.Vector([self.S0[p], self.S1[p], self.S2[p]])
+                self.Sp[p] = self.A[p]
             b_new = self._body_force(p, t_new)
             vh = self.v[p]
             # trapezoidal work of the external body force over the drift dt * v_half
@@ -496,7 +496,7 @@ class Solver:
                     s = (y.norm() - L) / L
                     e_bond = 0.5 * self.c_n * s * s * L
                     if ti.static(self.model != "bond_based"):
-                        _, _, q_p, q_j = self._bond_terms(p, b, j)
+                        _, _, q_p, q_j = self._bond_terms(p, b, j, xi, y)
                         e_bond += 0.25 * self.k_t * (q_p + q_j)
                     best = ti.max(best, e_bond / self.w_c)
             self.damage_f[p] = best
@@ -514,8 +514,8 @@ class Solver:
             tot = ti.cast(0.0, self.real)
             ok = ti.cast(0.0, self.real)
             for b in range(self.row_ptr[i], self.row_ptr[i + 1]):
-                tot += self.wgt[b]
-                ok += self.wgt[b] * ti.cast(self.state[b], self.real)
+                tot += ti.cast(self.wgt[b], self.real)
+                ok += ti.cast(self.wgt[b], self.real) * ti.cast(self.state[b], self.real)
             self.damage_f[i] = 1.0 - ok / tot if tot > 0 else 1.0
 
     @ti.kernel
@@ -541,7 +541,7 @@ class Solver:
             acc = ti.cast(0.0, self.real)
             for b in range(self.row_ptr[i], self.row_ptr[i + 1]):
                 L = (self.X[self.col[b]] - self.X[i]).norm()
-                acc += self.wgt[b] * (self.c_n / L + 2.0 * ti.abs(self.k_t) * self.S0[i] / (L * L))
+                acc += ti.cast(self.wgt[b], self.real) * (self.c_n / L + 2.0 * ti.abs(self.k_t) * self.A[i][0] / (L * L))
             self.lam[i] = acc
 
     @ti.kernel

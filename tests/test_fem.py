@@ -105,7 +105,7 @@ def test_plate_without_hole_is_homogeneous(plane, nu_eff, order):
 def test_evaluate_nodes_hole_and_outside():
     sol = solve_plate_hole(h=0.004, order=2)
     m = sol.mesh
-    got = sol.evaluate(m.p.T)  # at the mesh vertices: the nodal values
+    got = sol.evaluate(m.p[:, : m.nvertices].T)  # at the mesh vertices: the nodal values
     want = sol.u[sol.basis.nodal_dofs].T
     assert np.allclose(got, want, rtol=0, atol=1e-12 * U)
     pts = np.array([[C[0], C[1]], [C[0] + 0.99 * R, C[1]], [-1e-3, 0.01], [0.01, Y1 + 1e-3], [C[0] + R, C[1]]])
@@ -120,8 +120,9 @@ def test_axis_profiles_and_relative_l2():
     prof = axis_profiles(sol, n=101)
     hx, vy = prof["horizontal"], prof["vertical"]
     assert hx["x"].shape == hx["ux"].shape == vy["uy"].shape == (101,)
-    hole_x = np.abs(hx["x"] - C[0]) < R
-    assert np.all(np.isnan(hx["ux"][hole_x])) and np.all(np.isfinite(hx["ux"][~hole_x]))
+    d = np.abs(hx["x"] - C[0])
+    assert np.all(np.isnan(hx["ux"][d < R - 1e-9])) and np.all(np.isfinite(hx["ux"][d > R + 1e-9]))
+    assert np.isnan(hx["ux"]).sum() in (19, 21)
     assert np.allclose(hx["ux"], -hx["ux"][::-1], atol=1e-9 * U, equal_nan=True)
     assert np.allclose(vy["uy"], -vy["uy"][::-1], atol=1e-9 * U, equal_nan=True)
     assert 0.9 * U < vy["uy"][-1] < U  # y = 0.05, 0.75 mm below the loaded edge
