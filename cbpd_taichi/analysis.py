@@ -17,8 +17,10 @@ Definitions (documented in ``scenes/README.md``, tested on constructed maps):
   transverse gap exceeds ``branch_gap`` (default 2 delta) is branched. ``t_branch``
   is the first output time with a branched slice; the branch point is the origin
   side end of the first branched run of slices [m];
-* **fragments**: connected components of the graph of intact bonds with at least
-  ``min_fragment`` particles (default 20); fully damaged particles are dust.
+* **fragments**: connected components of the graph of intact bonds between particles
+  whose damage is below ``fragment_damage`` (default 0.5: a band of particles that lost
+  half their bonds separates two pieces even while a few stretched bonds still cross it)
+  with at least ``min_fragment`` particles (default 20).
 """
 
 from __future__ import annotations
@@ -84,10 +86,11 @@ def branch_point(x, cluster, origin, tip, dx, gap):
     return origin + (first * width) * e + 0.0 * n
 
 
-def fragments(n, rows, col, intact, damage, min_size) -> int:
-    """Number of fragments: components of intact bonds with >= min_size particles."""
-    _, labels = _components(n, rows, col, intact)
-    alive = damage < 1.0 - 1e-12
+def fragments(n, rows, col, intact, damage, min_size, max_damage=0.5) -> int:
+    """Number of fragments: components of intact bonds between particles with damage
+    below ``max_damage``, counting those with >= min_size particles."""
+    alive = damage < max_damage
+    _, labels = _components(n, rows, col, intact & alive[rows] & alive[col])
     sizes = np.bincount(labels[alive], minlength=labels.max() + 1 if labels.size else 0)
     return int(np.sum(sizes >= min_size))
 

@@ -231,8 +231,8 @@ class Runner:
         bal = e["kinetic"] + e["strain"] + e["dissipated"] - e["external_work"]
         scale = max(abs(e["external_work"]), e["kinetic"] + e["strain"] + e["dissipated"], 1e-300)
         intact = solver.bond_state()
-        n_frag = fragments(spec.n, fam.rows(), fam.col, intact, damage, sc["analysis"]["min_fragment"]) \
-            if status == "ok" else None
+        n_frag = fragments(spec.n, fam.rows(), fam.col, intact, damage, sc["analysis"]["min_fragment"],
+                           sc["analysis"]["fragment_damage"]) if status == "ok" else None
         import taichi as ti
 
         s = {

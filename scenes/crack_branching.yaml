@@ -8,6 +8,11 @@
 #   the centre at mid-height (the Song, Wang & Belytschko set-up the paper follows); the
 #   traction is a body force sigma/dx on the top and bottom particle rows; those rows never
 #   fail; plane strain; thickness h = dx. 200 x 80 = 16,000 particles (the paper counts 17,200).
+#   Critical bond energy: the paper's own Eq. 41 (critical_energy: paper_eq41), which in 2D
+#   stores G_eff = 8 h/(3 pi delta) G_c = 0.28 G_c at h = dx (physics notes sec. 5). With the
+#   corrected 2D w_c = 3 G_c/(2 h delta^3) (--set material.critical_energy=corrected) the
+#   crack starts at about 45 us and has not branched by 80 us (measured); the paper's 18 us
+#   initiation fits the lower fracture energy of Eq. 41.
 # What the paper reports: initiation at about 18 us, branching at about 38-40 us near
 #   x = 0.069 m, branches reach the right edge at about 62 us, crack speed 0.53-0.69 c_R
 #   (1123-1462 m/s, c_R = 2119 m/s).
@@ -31,6 +36,7 @@ material:
   G_c: 3.0            # [J/m^2]
   plane: strain
   thickness: 0.0005   # [m]
+  critical_energy: paper_eq41   # the paper's Eq. 41 (see the header)
 boundary:
   - type: traction
     region: {type: rectangle, x: [null, null], y: [0.0395, 0.04]}
