@@ -46,6 +46,7 @@ class FrameWriter:
         self.x = spec.x
         self.dx = spec.dx
         self.name = scene["name"]
+        self.adr = scene["time"].get("solver") == "adr"  # fictitious time: not shown
         self.fields = list(fields or scene["output"]["fields"])
         self.mag = float(scene["output"]["magnification"] if magnification is None else magnification)
         self.size = tuple(size) if size else default_size(spec.x)
@@ -62,8 +63,8 @@ class FrameWriter:
         from .render import deformed
 
         pos = deformed(self.x, state["u"].astype(np.float64), self.mag)
-        return self.renderer.frame(pos, field_of(state, field), field=field, dx=self.dx, t=float(state["t"]),
-                                   bounds=self.bounds)
+        return self.renderer.frame(pos, field_of(state, field), field=field, dx=self.dx,
+                                   t=None if self.adr else float(state["t"]), bounds=self.bounds)
 
     def __call__(self, runner, index: int, state: dict):
         out = (self.out_dir or runner.dir / "frames")

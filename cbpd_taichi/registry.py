@@ -14,19 +14,16 @@ from .schema import SceneFileError
 
 
 def scenes_dir() -> Path:
-    here = Path(__file__).resolve().parent
-    src = here.parent / "scenes"
-    if src.is_dir() and any(src.glob("*.yaml")):
-        return src
+    """The folder of registered scenes: the installed package data, else the checkout's scenes/."""
     try:
         from importlib.resources import files
 
         p = Path(str(files("cbpd_taichi.scenes")))
-        if p.is_dir():
+        if p.is_dir() and any(p.glob("*.yaml")):
             return p
     except (ModuleNotFoundError, TypeError):
         pass
-    return src
+    return Path(__file__).resolve().parent.parent / "scenes"
 
 
 def available() -> dict[str, Path]:

@@ -29,6 +29,12 @@ def test_list_shows_the_paper_scenes():
         assert name in r.stdout
 
 
+def test_scenes_are_found_from_any_directory(tmp_path):
+    r = cli("list", cwd=tmp_path)
+    assert r.returncode == 0 and "notched_beam" in r.stdout
+    assert registry.scenes_dir().joinpath("notched_beam.yaml").is_file()
+
+
 def test_unknown_scene_lists_choices(tmp_path):
     r = cli("scene", "notched_bem", "--out", tmp_path / "run")
     assert r.returncode == 2
