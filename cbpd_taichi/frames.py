@@ -40,7 +40,7 @@ class FrameWriter:
     ``finish(runner)`` writes the GIFs (and MP4s)."""
 
     def __init__(self, scene: dict, spec, *, renderer: str = "auto", quiet: bool = False, size=None,
-                 fields=None, magnification=None, out_dir: Path | None = None):
+                 fields=None, magnification=None, out_dir: Path | None = None, vtu: bool = False):
         from .render import Renderer
 
         self.x = spec.x
@@ -55,6 +55,7 @@ class FrameWriter:
         m = 0.04 * max(hi - lo) + 2 * spec.dx
         self.bounds = (lo[0] - m, hi[0] + m, lo[1] - m, hi[1] + m)
         self.out_dir = out_dir
+        self.vtu = vtu
         self.files: dict[str, list[Path]] = {f: [] for f in self.fields}
         if not quiet:
             print(self.renderer.reason)
@@ -73,6 +74,10 @@ class FrameWriter:
             p = out / f"{f}_{index:04d}.png"
             self.renderer.save_png(self.draw(state, f), p)
             self.files[f].append(p)
+        if self.vtu:
+            vdir = (self.out_dir.parent if self.out_dir else runner.dir) / "vtu"
+            vdir.mkdir(exist_ok=True)
+            write_vtu(vdir / f"state_{index:04d}.vtu", self.x, state)
 
     def finish(self, runner=None):
         from .render import write_gif, write_mp4
@@ -96,3 +101,24 @@ def load_states(run_dir: Path) -> list[tuple[Path, dict]]:
         with np.load(p) as d:
             out.append((p, {k: d[k] for k in d.files}))
     return out
+
+
+def write_vtu(path: Path, x_ref: np.ndarray, state: dict) -> Path:
+    """Particles as VTK vertex cells for ParaView (meshio): points at the deformed
+    positions [m] (z = 0), point data damage [-], displacement [m], velocity [m/s] and
+    strain_energy_density [J/m^3]."""
+    try:
+        import meshio
+    except ImportError as e:  # pragma: no cover - exercised only without meshio
+        raise ImportError("VTU output needs meshio: pip install 'cbpd_taichi[vtu]'") from e
+    u = state["u"].astype(np.float64)
+    pts = np.zeros((len(x_ref), 3))
+    pts[:, :2] = x_ref + u
+    cells = [("vertex", np.arange(len(x_ref)).reshape(-1, 1))]
+    pad = np.zeros((len(x_ref), 1))
+    data = {"damage": state["damage"].astype(np.float64),
+            "displacement": np.hstack([u, pad]),
+            "velocity": np.hstack([state["v"].astype(np.float64), pad]),
+            "strain_energy_density": state["W"].astype(np.float64)}
+    meshio.write(str(path), meshio.Mesh(pts, cells, point_data=data))
+    return Path(path)
