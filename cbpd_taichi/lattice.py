@@ -13,6 +13,7 @@ from scipy.spatial import cKDTree
 
 LATTICES = ("square", "hex")
 FAMILY_RULES = ("partial_area", "lt", "le")
+MIN_FRACTION = 0.02  # partial-area cells below this fraction inside the horizon are not bonded
 
 
 class GeometryError(ValueError):
@@ -255,6 +256,9 @@ def family_weights(xi_lat: np.ndarray, delta: float, dx: float, rule: str, latti
         band = (r > delta - 0.75 * dx) & (r < delta + 0.75 * dx)
         if band.any():
             beta[band] = cell_fraction(xi_lat[band], delta, dx, lattice)
+        # cells with less than MIN_FRACTION inside the horizon are dropped: at m = 3 on a
+        # square lattice these are 8 of 44 neighbours holding 0.2 % of the family volume
+        beta[beta < MIN_FRACTION] = 0.0
         return beta
     if rule == "lt":
         return (r < delta - tol).astype(float)
