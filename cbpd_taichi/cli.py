@@ -47,9 +47,27 @@ def _calibrate(args) -> int:
 
 
 def _bench(args) -> int:
-    from . import bench, init
+    from . import bench
 
-    init(args.arch, args.precision)
+    if args.all:
+        precs = (args.precision,) if args.precision else bench.ALL_PRECISIONS
+        sizes = tuple(v.strip() for v in args.sizes.split(",")) if args.sizes else tuple(bench.ALL_SIZES)
+        bad = [v for v in sizes if v not in bench.ALL_SIZES]
+        if bad:
+            print(f"error: --sizes: unknown {bad}; choose from {list(bench.ALL_SIZES)}", file=sys.stderr)
+            return 2
+        ms = tuple(float(v) for v in args.m.split(",")) if args.m else bench.ALL_M
+        if not args.json:
+            print(f"machine: {bench.machine()}; arch {args.arch}; cold kernel cache (offline_cache=False); "
+                  "best of 3 repeats, ms per full step")
+            print(bench.table_header())
+        for r in bench.run_all(sizes, ms, precs, args.arch, target_s=args.target_s):
+            print(json.dumps(r) if args.json else bench.table_row(r), flush=True)
+            if not args.json:
+                for k, why in (r.get("notes") or {}).items():
+                    print(f"{'':>10}   {k}: {why}")
+        return 0
+    bench.fresh_runtime(args.arch, args.precision or "f64")
     r = bench.run(steps=args.steps, with_algorithm1=not args.no_algorithm1)
     print(json.dumps(r) if args.json else bench.format_table(r))
     return 0
@@ -94,24 +112,147 @@ def _scene(args) -> int:
         key = getattr(e, "key", None) or "(scene)"
         print(f"error: {path}: {key}: {e}", file=sys.stderr)
         return 2
-    init(args.arch, args.precision)
-    renderer = None
-    if not args.no_render:
-        renderer = _make_render_hook(args, scene, spec)
-    if not args.quiet:
-        print(f"{scene['name']}: {spec.n} particles, {spec.family.n_bonds // 2} bonds, dt = {dt:.4g} s "
-              f"(stable {dt_stable:.4g} s), t_end = {scene['time']['t_end']:.4g} s -> {run_dir}")
-    r = run.Runner(scene, run_dir, spec=spec, dt=dt, dt_stable=dt_stable, quiet=args.quiet, render=renderer,
-                   arch=args.arch, precision=args.precision)
-    s = r.run()
-    if renderer is not None and hasattr(renderer, "finish"):
+    try:
+        init(args.arch, args.precision)
+        renderer = None
+        if not args.no_render:
+            renderer = _make_render_hook(args, scene, spec)
+        if not args.quiet:
+            print(f"{scene['name']}: {spec.n} particles, {spec.family.n_bonds // 2} bonds, dt = {dt:.4g} s "
+                  f"(stable {dt_stable:.4g} s), t_end = {scene['time']['t_end']:.4g} s -> {run_dir}")
+        r = run.Runner(scene, run_dir, spec=spec, dt=dt, dt_stable=dt_stable, quiet=args.quiet, render=renderer,
+                       arch=args.arch, precision=args.precision, checkpoint_every=args.checkpoint_every,
+                       handle_signals=True)
+        s = r.run()
+    except KeyboardInterrupt:
+        print(f"error: interrupted before the run loop started (or by a second Ctrl-C); {run_dir} holds the "
+              "last checkpoint written, if any.", file=sys.stderr)
+        return 130
+    return _finish_run(args, r, s, renderer)
+
+
+def _finish_run(args, r, s, renderer) -> int:
+    """After Runner.run: GIFs, the summary line, the exit status (0 ok, 3 diverged,
+    130/143 interrupted by SIGINT/SIGTERM)."""
+    from . import run
+
+    if renderer is not None and hasattr(renderer, "finish") and s["status"] != "interrupted":
         renderer.finish(r)
     if not args.quiet:
         _print_summary(s)
+    if s["status"] == "interrupted":
+        print(f"interrupted by {s['signal']} at t = {s['t_end']:.6g} s ({s['n_steps']} steps): the full state "
+              f"is in {r.checkpoint_path}\nresume with: {s['resume_command']}", file=sys.stderr)
+        return run.EXIT_SIGNAL.get(r.signal_received, 130)
     if s["status"] != "ok":
         print(f"error: {s.get('message', 'the run failed')}", file=sys.stderr)
         return 3
     return 0
+
+
+def _resume(args) -> int:
+    """Continue an interrupted run from RUN_DIR/checkpoint.npz to t_end."""
+    from pathlib import Path
+
+    import yaml
+
+    from . import checkpoint as ckpt
+    from . import init, run, schema
+    from .material import MaterialError
+    from .model import SceneError
+
+    run_dir = Path(args.run_dir)
+    cfg = run_dir / "config.yaml"
+    cp = run_dir / ckpt.NAME
+    if not cfg.is_file():
+        print(f"error: {run_dir}: not a run folder (no config.yaml). Fix: give the folder a `scene` run wrote.",
+              file=sys.stderr)
+        return 2
+    try:
+        raw = yaml.safe_load(cfg.read_text())
+    except yaml.YAMLError as e:
+        print(f"error: {cfg}: not valid YAML: {e}", file=sys.stderr)
+        return 2
+    try:
+        scene = schema.validate(raw, cfg)
+        arrays, meta = ckpt.read(cp, scene=scene)
+        if meta.get("reason") == "diverged":
+            raise ckpt.CheckpointError(f"{cp}: the checkpoint holds the state of a run that diverged; resuming "
+                                       "it would diverge again. Fix the scene (see summary.json's message) and "
+                                       "run it again with `scene`.")
+        summ = run_dir / "summary.json"
+        if summ.is_file():
+            try:
+                done = json.loads(summ.read_text()).get("status") == "ok"
+            except ValueError:
+                done = False
+            if done:
+                raise ckpt.CheckpointError(f"{run_dir}: the run is complete (summary.json status ok); nothing "
+                                           f"to resume from {cp}.")
+        spec, dt, dt_stable = run.prepare(scene)
+        if float(arrays["solver.dt"]) != dt:
+            raise ckpt.CheckpointError(f"{cp}: the checkpoint's dt = {float(arrays['solver.dt'])!r} s differs "
+                                       f"from the dt = {dt!r} s of {cfg}; refusing to load it.")
+        run.check_history(run_dir / "history.csv", int(meta["history_bytes"]), int(meta["rows_written"]))
+    except (ckpt.CheckpointError, schema.SceneFileError, run.RunError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except (SceneError, MaterialError) as e:
+        print(f"error: {cfg}: {getattr(e, 'key', None) or '(scene)'}: {e}", file=sys.stderr)
+        return 2
+    arch = args.arch or meta["arch"]
+    precision = meta["precision"]
+    every = meta.get("checkpoint_every")
+    try:
+        init(arch, precision)
+        renderer = None
+        if not args.no_render:
+            renderer = _make_render_hook(args, scene, spec)
+            _resume_frames(renderer, run_dir, int(meta["frame"]))
+        if not args.quiet:
+            print(f"{scene['name']}: resuming {run_dir} at t = {meta['t']:.6g} s (step {meta['step']}, checkpoint "
+                  f"written {meta['reason']}), t_end = {scene['time']['t_end']:.4g} s")
+        r = run.Runner(scene, run_dir, spec=spec, dt=dt, dt_stable=dt_stable, quiet=args.quiet, render=renderer,
+                       arch=arch, precision=precision, checkpoint_every=tuple(every) if every else None,
+                       handle_signals=True)
+        s = r.run(resume=(arrays, meta))
+    except ckpt.CheckpointError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"error: interrupted before the run loop started (or by a second Ctrl-C); {cp} is the last "
+              "checkpoint written.", file=sys.stderr)
+        return 130
+    return _finish_run(args, r, s, renderer)
+
+
+def _resume_frames(fw, run_dir, n_frames):
+    """Give a resumed run's frame writer the frames 0..n_frames-1 of the first part (drawn
+    again from states/ where a PNG is missing), so that its GIF covers the whole run."""
+    import numpy as np
+
+    class _Dir:
+        dir = run_dir
+
+    for k in range(n_frames):
+        pngs = {f: run_dir / "frames" / f"{f}_{k:04d}.png" for f in fw.fields}
+        if all(p.is_file() for p in pngs.values()):
+            for f, p in pngs.items():
+                fw.files[f].append(p)
+            continue
+        st = run_dir / "states" / f"state_{k:04d}.npz"
+        if st.is_file():
+            with np.load(st) as d:
+                fw(_Dir, k, {n: d[n] for n in d.files})
+
+
+def _checkpoint_every(text):
+    from .checkpoint import parse_every
+
+    try:
+        return parse_every(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
 
 
 def _print_summary(s):
@@ -216,7 +357,26 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--renderer", default="auto", choices=["auto", "ggui", "raster"],
                    help="frame renderer: GGUI offscreen (needs Vulkan) or the pure-Taichi rasteriser")
     s.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
+    s.add_argument("--checkpoint-every", type=_checkpoint_every, default=None, metavar="X",
+                   help="write RUN_DIR/checkpoint.npz (full state, atomically) every X simulated seconds "
+                        "(a number, e.g. 5e-5, or with a unit, e.g. '50us') or every N steps (written e.g. "
+                        "500steps). A checkpoint is also written on Ctrl-C/SIGTERM (exit 130/143) and on "
+                        "divergence (exit 3); continue with `resume RUN_DIR`")
     s.set_defaults(func=_scene)
+
+    rs = sub.add_parser("resume", help="continue an interrupted run from RUN_DIR/checkpoint.npz to t_end",
+                        description="Continue an interrupted run from RUN_DIR/checkpoint.npz (written on Ctrl-C, "
+                                    "SIGTERM or every --checkpoint-every) to t_end, as the uninterrupted run would "
+                                    "have (bitwise on CPU f64). The checkpoint is verified first (checksum, format "
+                                    "version, scene and config hash against RUN_DIR/config.yaml); a bad one is "
+                                    "refused with exit status 2 and nothing is changed.")
+    rs.add_argument("run_dir", help="a run folder written by `scene` (config.yaml, checkpoint.npz, history.csv)")
+    rs.add_argument("--arch", default=None, choices=["cpu", "gpu", "cuda", "vulkan"],
+                    help="back end (default: the checkpoint's); the precision is always the checkpoint's")
+    rs.add_argument("--no-render", action="store_true", help="write no frames or GIF")
+    rs.add_argument("--renderer", default="auto", choices=["auto", "ggui", "raster"])
+    rs.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
+    rs.set_defaults(func=_resume)
 
     r = sub.add_parser("render", help="re-render the saved states of a run folder")
     r.add_argument("run_dir")
@@ -231,15 +391,27 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--quiet", action="store_true")
     r.set_defaults(func=_render)
 
+    from . import view
+
+    view.add_parser(sub)
+
     ls = sub.add_parser("list", help="list the registered scenes")
     ls.set_defaults(func=_list)
 
     b = sub.add_parser("bench", help="time one step of the O(N), Algorithm-1 and bond-based kernels")
     b.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
-    b.add_argument("--precision", default="f64", choices=["f64", "f32"])
-    b.add_argument("--steps", type=int, default=200)
+    b.add_argument("--precision", default=None, choices=["f64", "f32"],
+                   help="real precision (default f64; with --all: both)")
+    b.add_argument("--steps", type=int, default=200, help="timed steps of the notched-beam case")
     b.add_argument("--no-algorithm1", action="store_true", help="skip the slow reference kernel")
-    b.add_argument("--json", action="store_true")
+    b.add_argument("--all", action="store_true",
+                   help="square lattices of ~10k, 100k, 1M particles, m = 3 and 6, f64 and f32 "
+                        "(one line per case; a few minutes on a 2-core CPU)")
+    b.add_argument("--sizes", default=None, help="with --all: subset of 10k,100k,1M")
+    b.add_argument("--m", default=None, help="with --all: subset of the horizons, e.g. 3 or 3,6")
+    b.add_argument("--target-s", type=float, default=0.4,
+                   help="with --all: seconds per timed repeat (sets the step count; at least 1 step)")
+    b.add_argument("--json", action="store_true", help="JSON (with --all: one object per line per case)")
     b.set_defaults(func=_bench)
     return p
 

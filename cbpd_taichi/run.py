@@ -1,12 +1,22 @@
-"""Running a scene: the run folder, history, summary and (optionally) frames.
+"""Running a scene: the run folder, history, summary, checkpoints and (optionally) frames.
 
 Run folder (default ``out/<scene>-<timestamp>/``):
 
-* ``config.yaml``  the fully resolved scene (SI units), enough to rerun it;
-* ``history.csv``  time series (SI units, see ``HISTORY_COLUMNS``);
-* ``summary.json`` scalar results (see ``summarise``);
-* ``states/``      compact saved states (npz) at the frame times, for ``render``;
+* ``config.yaml``    the fully resolved scene (SI units), enough to rerun it;
+* ``history.csv``    time series (SI units, see ``HISTORY_COLUMNS``);
+* ``summary.json``   scalar results (see ``summarise``); ``status`` is ``ok``,
+  ``interrupted`` (SIGINT/SIGTERM) or ``diverged``;
+* ``checkpoint.npz`` the full solver and run state (see :mod:`cbpd_taichi.checkpoint`),
+  written every ``--checkpoint-every``, on SIGINT/SIGTERM and on divergence;
+  ``python -m cbpd_taichi resume RUN_DIR`` continues from it;
+* ``states/``        compact saved states (npz) at the frame times, for ``render``;
 * ``frames/``, ``<scene>.gif`` when rendering is on.
+
+Step schedule: the run advances in chunks that end at every history row, frame,
+checkpoint interval and at least every ``chunk_cap`` steps; each boundary is a
+multiple of its interval in the *global* step index, so a resumed run chunks
+exactly like an uninterrupted one (the physics does not depend on the chunking in
+any case: between chunks the state is only read).
 """
 
 from __future__ import annotations
@@ -16,6 +26,9 @@ import json
 import math
 import os
 import platform
+import shlex
+import signal
+import threading
 import time
 from pathlib import Path
 
@@ -23,8 +36,9 @@ import numpy as np
 import yaml
 
 from . import __version__
+from . import checkpoint as ckpt
 from .analysis import CrackTracker, fragments
-from .model import SceneError, build_specimen
+from .model import SceneError, build_specimen  # noqa: F401  (SceneError re-exported for callers)
 from .simulation import choose_dt
 
 HISTORY_COLUMNS = [
@@ -32,6 +46,18 @@ HISTORY_COLUMNS = [
     ("broken_bonds", "-"), ("crack_tip_x", "m"), ("crack_tip_y", "m"), ("crack_length", "m"),
     ("crack_speed", "m/s"),
 ]
+
+# chunk cap: about CHUNK_BOND_STEPS (directed bonds x steps) per chunk, at most MAX_CHUNK
+# steps; on a CPU that is well under a second of wall time, the latency of a signal
+CHUNK_BOND_STEPS = 2_000_000
+MAX_CHUNK = 256
+# divergence: kinetic + strain above RUNAWAY x the energy put in, or kinetic + strain +
+# dissipated above CREATED x the energy put in (an unstable step shatters the specimen and
+# books the energy it created as dissipated, so the first test alone does not see it)
+RUNAWAY = 1e6
+CREATED = 10.0
+
+EXIT_SIGNAL = {signal.SIGINT: 130, signal.SIGTERM: 143}
 
 
 class RunError(RuntimeError):
@@ -93,11 +119,80 @@ def save_state(path: Path, solver, damage: np.ndarray) -> dict:
     return state
 
 
+def _finite_or_none(o):
+    if isinstance(o, dict):
+        return {k: _finite_or_none(v) for k, v in o.items()}
+    if isinstance(o, list):
+        return [_finite_or_none(v) for v in o]
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    return o
+
+
+def write_json_atomic(path: Path, obj) -> None:
+    """Write strict JSON (non-finite numbers become null) via a temporary file and a rename."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w") as f:
+        f.write(json.dumps(_finite_or_none(_to_plain(obj)), indent=2, allow_nan=False) + "\n")
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def chunk_cap(n_bonds_directed: int) -> int:
+    """Most steps per chunk (a function of the scene only, never of the wall clock)."""
+    return max(1, min(MAX_CHUNK, CHUNK_BOND_STEPS // max(int(n_bonds_directed), 1)))
+
+
+def resume_command(run_dir: Path) -> str:
+    return f"python -m cbpd_taichi resume {shlex.quote(str(run_dir))}"
+
+
+class _Signals:
+    """SIGINT/SIGTERM -> a flag that the run loop checks at each chunk boundary.
+    A second SIGINT while the first is pending raises KeyboardInterrupt (hard stop,
+    no new checkpoint)."""
+
+    def __init__(self, enabled: bool):
+        self.enabled = enabled and threading.current_thread() is threading.main_thread()
+        self.signum = None
+        self.received_at = None
+        self._old = {}
+
+    def _handler(self, signum, frame):
+        if self.signum is not None and signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        if self.signum is None:
+            self.signum = signum
+            self.received_at = time.perf_counter()
+
+    def __enter__(self):
+        if self.enabled:
+            for s in EXIT_SIGNAL:
+                self._old[s] = signal.signal(s, self._handler)
+        return self
+
+    def __exit__(self, *a):
+        for s, h in self._old.items():
+            signal.signal(s, h)
+        self._old = {}
+        return False
+
+
 class Runner:
-    """Runs a validated scene into a run folder."""
+    """Runs a validated scene into a run folder.
+
+    ``checkpoint_every``: None, ("time", seconds) or ("steps", n) (see
+    :func:`cbpd_taichi.checkpoint.parse_every`). ``handle_signals`` (the CLI sets it): turn
+    SIGINT and SIGTERM into a checkpoint and an ``interrupted`` summary (main thread only;
+    off by default so that library callers keep Python's KeyboardInterrupt).
+    After :meth:`run`, ``signal_received`` is the signal number that stopped it or None.
+    """
 
     def __init__(self, scene: dict, run_dir: Path, *, spec=None, dt=None, dt_stable=None, quiet=False,
-                 progress=True, render=None, arch="cpu", precision="f64"):
+                 progress=True, render=None, arch="cpu", precision="f64", checkpoint_every=None,
+                 handle_signals=False):
         self.scene = scene
         self.dir = Path(run_dir)
         if spec is None:
@@ -107,19 +202,20 @@ class Runner:
         self.render = render  # callable(runner, frame_index, damage) or None
         self.arch, self.precision = arch, precision
         self.render_time = 0.0
+        self.checkpoint_every = checkpoint_every
+        self.handle_signals = handle_signals
+        self.config_sha256 = ckpt.config_sha256(scene)
+        self.signal_received = None
+        self.signal_latency_s = None
+        self.checkpoint_path = None
+        self.frame = 0
+        self.step = 0
 
-    # ------------------------------------------------------------------
-    def run(self) -> dict:
-        from .solver import Solver
-
-        sc, spec = self.scene, self.spec
-        self.dir.mkdir(parents=True, exist_ok=True)
-        (self.dir / "config.yaml").write_text(
-            "# fully resolved scene (SI units), written by cbpd_taichi " + __version__ + "\n"
-            + yaml.safe_dump(_to_plain(sc), sort_keys=False))
-        t0 = time.perf_counter()
-        self.solver = solver = Solver(spec, self.dt)
-        adr = sc["time"].get("solver") == "adr"
+    # ------------------------------------------------------------------ schedule
+    def schedule(self):
+        """(n_steps, history interval, frame interval or None, checkpoint interval or None,
+        chunk cap), all in steps."""
+        sc = self.scene
         t_end = float(sc["time"]["t_end"])
         n_steps = max(1, int(math.ceil(t_end / self.dt - 1e-9)))
         out = sc["output"]
@@ -131,6 +227,44 @@ class Runner:
             f_steps = max(1, n_steps // int(out["frames"]))
         else:
             f_steps = None
+        c_steps = ckpt.every_steps(self.checkpoint_every, self.dt)
+        return n_steps, h_steps, f_steps, c_steps, chunk_cap(self.spec.family.n_bonds)
+
+    @staticmethod
+    def chunk(step, n_steps, h_steps, f_steps, c_steps, cap) -> int:
+        """Steps of the chunk that starts at global step ``step``."""
+        k = min(cap - step % cap, h_steps - step % h_steps, n_steps - step)
+        if f_steps:
+            k = min(k, f_steps - step % f_steps)
+        if c_steps:
+            k = min(k, c_steps - step % c_steps)
+        return k
+
+    # ------------------------------------------------------------------
+    def run(self, resume: tuple[dict, dict] | None = None) -> dict:
+        """Run to t_end (or from a checkpoint's ``(arrays, meta)``, see
+        :func:`cbpd_taichi.checkpoint.read`, to t_end)."""
+        with _Signals(self.handle_signals) as sig:
+            self._sig = sig
+            return self._run(resume)
+
+    def _run(self, resume) -> dict:
+        from .solver import Solver
+
+        sc, spec = self.scene, self.spec
+        sig = self._sig
+        self.dir.mkdir(parents=True, exist_ok=True)
+        if resume is None:
+            for stale in (ckpt.NAME, ckpt.NAME + ".tmp"):  # of an earlier run in a --force folder
+                (self.dir / stale).unlink(missing_ok=True)
+            (self.dir / "config.yaml").write_text(
+                "# fully resolved scene (SI units), written by cbpd_taichi " + __version__ + "\n"
+                + yaml.safe_dump(_to_plain(sc), sort_keys=False))
+        t0 = time.perf_counter()
+        self.solver = solver = Solver(spec, self.dt)
+        adr = sc["time"].get("solver") == "adr"
+        t_end = float(sc["time"]["t_end"])
+        n_steps, h_steps, f_steps, c_steps, cap = self.schedule()
         an = sc["analysis"]
         origin = an.get("crack_origin")
         if origin is None and spec.cracks:
@@ -142,18 +276,49 @@ class Runner:
         tracker = CrackTracker(spec.x, rows, fam.col, damage0, origin=origin, dx=spec.dx, delta=delta,
                                threshold=an["damage_threshold"], speed_window=an.get("speed_window"),
                                init_length=an.get("init_length"), branch_gap=an.get("branch_gap"))
+        self.tracker = tracker
         (self.dir / "states").mkdir(exist_ok=True)
-        hist_f = open(self.dir / "history.csv", "w", newline="")
-        writer = csv.writer(hist_f)
-        writer.writerow([f"{c} [{u}]" for c, u in HISTORY_COLUMNS])
+        hist_path = self.dir / "history.csv"
         status = "ok"
         message = ""
-        frame = 0
-        rows_written = 0
+        self.rows_written = 0
+        self.wall_before = 0.0
+        self.resumed_from = []
+        compile_prev = None
         last = {}
+        mat = spec.material
+        energy_floor = float(mat.Gc * mat.thickness * spec.dx)  # fracture energy of one spacing of crack [J]
+
+        if resume is None:
+            self.step, self.frame, self.render_time = 0, 0, 0.0
+            hist_f = open(hist_path, "w", newline="")
+            writer = csv.writer(hist_f)
+            writer.writerow([f"{c} [{u}]" for c, u in HISTORY_COLUMNS])
+            e0 = solver.energies()
+            self.e_initial = e0["kinetic"] + e0["strain"] + e0["dissipated"]
+        else:
+            arrays, meta = resume
+            try:
+                solver.set_state(ckpt.split(arrays, "solver"))
+            except (KeyError, ValueError) as e:
+                raise ckpt.CheckpointError(f"{self.dir / ckpt.NAME}: the solver state does not fit this scene "
+                                           f"({type(e).__name__}: {e}); it was not loaded.") from None
+            self._restore_tracker(tracker, ckpt.split(arrays, "tracker"), meta["tracker"])
+            self.step, self.frame = int(meta["step"]), int(meta["frame"])
+            self.rows_written = int(meta["rows_written"])
+            self.render_time = float(meta["render_time_s"])
+            self.wall_before = float(meta["wall_time_s"])
+            self.e_initial = float(meta["e_initial"])
+            compile_prev = meta.get("compile_and_first_chunk_s")
+            self.resumed_from = list(meta.get("resumed_from", [])) + [
+                {"step": self.step, "t": solver.t, "reason": meta.get("reason")}]
+            truncate_history(hist_path, int(meta["history_bytes"]), self.rows_written)
+            hist_f = open(hist_path, "a", newline="")
+            writer = csv.writer(hist_f)
+        self._hist_f = hist_f
 
         def record(damage):
-            nonlocal rows_written, last
+            nonlocal last
             e = solver.energies()
             c = tracker.update(solver.t, damage)
             last = {**e, **c}
@@ -161,36 +326,44 @@ class Runner:
                              e["broken_bonds"], c["crack_tip_x"] if c["crack_tip_x"] is not None else "",
                              c["crack_tip_y"] if c["crack_tip_y"] is not None else "", c["crack_length"],
                              c["crack_speed"]])
-            rows_written += 1
+            self.rows_written += 1
+            hist_f.flush()  # rows appear as they are computed (no fsync: a checkpoint fsyncs)
             return e
 
         def frame_out(damage):
-            nonlocal frame
-            state = save_state(self.dir / "states" / f"state_{frame:04d}.npz", solver, damage)
+            state = save_state(self.dir / "states" / f"state_{self.frame:04d}.npz", solver, damage)
             if self.render is not None:
                 t_r = time.perf_counter()
-                self.render(self, frame, state)
+                self.render(self, self.frame, state)
                 self.render_time += time.perf_counter() - t_r
-            frame += 1
+            self.frame += 1
 
-        damage = damage0
-        record(damage)
-        if f_steps:
-            frame_out(damage)
+        def save(reason):
+            self.checkpoint_path = self.write_checkpoint(reason, t0, compile_done)
+
+        if resume is None:
+            damage = damage0
+            record(damage)
+            if f_steps:
+                frame_out(damage)
+        else:
+            damage = solver.damage()
         bar = _progress(self.quiet or not self.progress, t_end)
-        step = 0
         compile_done = None
+        self._compile_prev = compile_prev
         with bar as pb:
-            task = pb.add_task("run", total=t_end) if pb else None
-            while step < n_steps:
-                k = min(h_steps - step % h_steps, n_steps - step)
-                if f_steps:
-                    k = min(k, f_steps - step % f_steps)
+            task = pb.add_task("run", total=t_end, completed=solver.t) if pb else None
+            while self.step < n_steps:
+                if sig.signum is not None:
+                    status = "interrupted"
+                    break
+                k = self.chunk(self.step, n_steps, h_steps, f_steps, c_steps, cap)
                 if adr:
                     solver.adr_step(k)
                 else:
                     solver.step(k)
-                step += k
+                self.step += k
+                step = self.step
                 if compile_done is None:
                     compile_done = time.perf_counter() - t0
                 at_hist = step % h_steps == 0 or step == n_steps
@@ -199,29 +372,134 @@ class Runner:
                     damage = solver.damage()
                 if at_hist:
                     e = record(damage)
-                    if not all(math.isfinite(v) for v in (e["kinetic"], e["strain"])) or not np.isfinite(
-                            damage).all():
+                    why = self.divergence(e, damage, adr, energy_floor)
+                    if why:
                         status = "diverged"
-                        message = (f"non-finite energy at t = {solver.t:.4g} s: the run diverged. Likely causes: "
-                                   f"a time step too large (dt = {self.dt:.3g} s, stable {self.dt_stable:.3g} s), "
-                                   "nu near the stability limit, or an excessive load.")
+                        message = self.divergence_message(why)
                         break
                 if at_frame:
                     frame_out(damage)
+                if c_steps and step % c_steps == 0 and step < n_steps:
+                    save("periodic")
                 if pb:
                     el = time.perf_counter() - t0
                     tl = f"t = {solver.t:9.1f} s (ADR)" if adr else f"t = {solver.t * 1e6:9.2f} us"
                     pb.update(task, completed=solver.t,
                               description=f"{tl}  {solver.n_steps / max(el, 1e-9):7.0f} steps/s")
-        hist_f.close()
-        if f_steps and (frame == 0 or step % f_steps != 0) and status == "ok":
+        if status == "ok" and f_steps and (self.frame == 0 or self.step % f_steps != 0):
             frame_out(damage)  # the last state is always saved (and rendered)
-        wall = time.perf_counter() - t0
-        summary = self.summarise(status, wall, tracker, damage, last, adr, compile_done)
+        if status == "interrupted":
+            self.signal_received = sig.signum
+            name = signal.Signals(sig.signum).name
+            save("interrupted")
+            self.signal_latency_s = time.perf_counter() - sig.received_at
+            message = (f"interrupted by {name} at t = {solver.t:.6g} s (step {self.step} of {n_steps}); "
+                       f"the state is in {self.checkpoint_path}. Resume with: {resume_command(self.dir)}")
+        elif status == "diverged":
+            save("diverged")
+            message += f" The diverged state is in {self.checkpoint_path} (for inspection; it cannot be resumed)."
+        hist_f.close()
+        wall = self.wall_before + time.perf_counter() - t0
+        summary = self.summarise(status, wall, tracker, damage, last, adr,
+                                 compile_prev if compile_prev is not None else compile_done)
         if message:
             summary["message"] = message
-        (self.dir / "summary.json").write_text(json.dumps(_to_plain(summary), indent=2) + "\n")
+        if status != "ok":
+            summary["checkpoint"] = ckpt.NAME
+        if status == "interrupted":
+            summary["signal"] = signal.Signals(sig.signum).name
+            summary["resume_command"] = resume_command(self.dir)
+            summary["signal_to_checkpoint_s"] = self.signal_latency_s  # wall time from the signal to the checkpoint
+        if self.resumed_from:
+            summary["resumed_from"] = self.resumed_from
+        write_json_atomic(self.dir / "summary.json", summary)
         return summary
+
+    # ------------------------------------------------------------------ divergence
+    def divergence(self, e, damage, adr, energy_floor) -> str | None:
+        """None, or what diverged (checked at each history row)."""
+        ke, se, diss, w = e["kinetic"], e["strain"], e["dissipated"], e["external_work"]
+        if not all(math.isfinite(v) for v in (ke, se, diss, w)) or not np.isfinite(damage).all():
+            return f"non-finite energy at t = {self.solver.t:.4g} s"
+        if not np.isfinite(self.solver.displacements()).all():
+            return f"non-finite displacement at t = {self.solver.t:.4g} s"
+        if adr:  # ADR's fictitious dynamics do no bookkept external work
+            return None
+        e_in = max(abs(w), self.e_initial, energy_floor)
+        if ke + se > RUNAWAY * e_in:
+            return (f"runaway energy at t = {self.solver.t:.4g} s: kinetic + strain = {ke + se:.4g} J, "
+                    f"{(ke + se) / e_in:.3g} x the energy put in ({e_in:.4g} J)")
+        if ke + se + diss > CREATED * e_in:
+            return (f"energy created at t = {self.solver.t:.4g} s: kinetic + strain + dissipated = "
+                    f"{ke + se + diss:.4g} J is {(ke + se + diss) / e_in:.3g} x the energy put in "
+                    f"({e_in:.4g} J; limit {CREATED:g} x)")
+        return None
+
+    def divergence_message(self, why: str) -> str:
+        dt, dts = self.dt, self.dt_stable
+        mat = self.spec.material
+        causes = []
+        ratio = dt / dts if dts else float("nan")
+        if self.scene["time"].get("solver") == "adr":
+            ratio = 0.0  # ADR's fictitious step is made stable by its fictitious density
+        if ratio > 1:
+            causes.append(f"the time step: dt = {dt:.4g} s is {ratio:.3g} x the stable step {dts:.4g} s "
+                          "(drop time.dt and use time.safety <= 1, or give a smaller time.dt)")
+        nu_txt = f"Poisson's ratio nu = {mat.nu:g}"
+        if mat.model == "cbpd" and mat.k_t < 0:
+            try:
+                limit = mat.nu_stable_max()
+                nu_txt += f" against the lattice stability limit nu <= {limit:.4f}"
+                if mat.nu > limit - 0.01:
+                    nu_txt += " (at the limit: lower nu or change the lattice/horizon)"
+            except Exception:  # noqa: BLE001 (a hint only)
+                pass
+        else:
+            nu_txt += " (k_t >= 0: no lattice instability from nu)"
+        load = "an excessive load (the boundary values and their time functions in config.yaml)"
+        if ratio <= 1:
+            causes.append(f"{nu_txt}")
+            causes.append(load)
+            if ratio > 0:
+                causes.append(f"the time step (dt = {dt:.4g} s, {ratio:.2f} x the stable step {dts:.4g} s)")
+        else:
+            causes += [nu_txt, load]
+        return (f"the run diverged: {why}. Likely causes, most likely first: " + "; ".join(causes) + ".")
+
+    # ------------------------------------------------------------------ checkpoints
+    def write_checkpoint(self, reason: str, t0: float, compile_done) -> Path:
+        """Write RUN_DIR/checkpoint.npz of the current step (see :mod:`cbpd_taichi.checkpoint`)."""
+        hf = self._hist_f
+        hf.flush()
+        os.fsync(hf.fileno())
+        hist_bytes = os.fstat(hf.fileno()).st_size
+        tr = self.tracker
+        arrays = {f"solver.{k}": v for k, v in self.solver.get_state().items()}
+        arrays["tracker.times"] = np.asarray(tr.times, np.float64)
+        arrays["tracker.lengths"] = np.asarray(tr.lengths, np.float64)
+        arrays["tracker.speeds"] = np.asarray(tr.speeds, np.float64)
+        if tr.branch_xy is not None:
+            arrays["tracker.branch_xy"] = np.asarray(tr.branch_xy, np.float64)
+        meta = {
+            "scene": self.scene["name"], "config_sha256": self.config_sha256, "reason": reason,
+            "arch": self.arch, "precision": self.precision, "versions": versions(),
+            "step": self.step, "frame": self.frame, "rows_written": self.rows_written,
+            "history_bytes": hist_bytes, "render_time_s": self.render_time,
+            "wall_time_s": self.wall_before + time.perf_counter() - t0,
+            "compile_and_first_chunk_s": self._compile_prev if self._compile_prev is not None else compile_done,
+            "e_initial": self.e_initial, "checkpoint_every": self.checkpoint_every,
+            "resumed_from": self.resumed_from, "t": self.solver.t, "n_steps": self.solver.n_steps,
+            "tracker": {"t_init": tr.t_init, "t_branch": tr.t_branch, "n_cracked0": tr.n_cracked0},
+        }
+        return ckpt.write(self.dir, arrays, meta)
+
+    @staticmethod
+    def _restore_tracker(tr, arrays, meta):
+        tr.times = arrays["times"].tolist()
+        tr.lengths = arrays["lengths"].tolist()
+        tr.speeds = arrays["speeds"].tolist()
+        tr.branch_xy = arrays["branch_xy"].copy() if "branch_xy" in arrays else None
+        tr.t_init, tr.t_branch, tr.n_cracked0 = meta["t_init"], meta["t_branch"], meta["n_cracked0"]
 
     # ------------------------------------------------------------------
     def summarise(self, status, wall, tracker, damage, last, adr, compile_s) -> dict:
@@ -249,12 +527,13 @@ class Runner:
             "n_fragments": n_frag,
             "broken_bond_fraction": e["broken_bonds"] / max(fam.n_bonds // 2, 1),
             "energy": {k: e[k] for k in ("kinetic", "strain", "external_work", "dissipated")},
-            "energy_balance_error": None if adr else abs(bal) / scale,
+            "energy_balance_error": None if adr else (abs(bal) / scale if math.isfinite(bal) else None),
             "material": {"c_n": spec.material.c_n, "k_t": spec.material.k_t, "w_c": spec.material.w_c,
                          "G_c": spec.material.Gc, "G_effective": spec.material.G_effective,
                          "critical_energy": spec.material.critical_energy},
             "arch": self.arch, "precision": self.precision,
             "versions": versions(),
+            "config_sha256": self.config_sha256,
             "units": {"time": "s", "length": "m", "speed": "m/s", "energy": "J", "c_n": "J/m^7",
                       "k_t": "J/m^9", "w_c": "J/m^6", "G_c": "J/m^2"},
         }
@@ -267,6 +546,29 @@ class Runner:
             s["paper"] = sc["reference"]
         s["arch_detail"] = str(ti.lang.impl.current_cfg().arch)
         return s
+
+
+def truncate_history(path: Path, n_bytes: int, rows: int) -> None:
+    """Cut ``history.csv`` back to the header and the first ``rows`` rows (``n_bytes``
+    long, as recorded in a checkpoint). Raises RunError, changing nothing, if the file
+    does not hold them."""
+    check_history(path, n_bytes, rows)
+    if path.stat().st_size != n_bytes:
+        os.truncate(path, n_bytes)
+
+
+def check_history(path: Path, n_bytes: int, rows: int) -> None:
+    """RunError unless ``path`` starts with the header and ``rows`` complete rows in ``n_bytes``."""
+    if not path.is_file():
+        raise RunError(f"{path}: missing; the checkpoint expects {rows} history rows in it.")
+    size = path.stat().st_size
+    with open(path, "rb") as f:
+        head = f.read(n_bytes)
+    lines = head.count(b"\n")
+    if size < n_bytes or lines != rows + 1 or (n_bytes and not head.endswith(b"\n")):
+        raise RunError(f"{path}: holds {lines - 1 if lines else 0} complete rows in its first {len(head)} bytes, "
+                       f"the checkpoint expects {rows} rows in {n_bytes} bytes; the history does not belong "
+                       "to this checkpoint.")
 
 
 class _NullBar:

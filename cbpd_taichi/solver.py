@@ -685,3 +685,58 @@ class Solver:
 
     def set_velocity(self, v: np.ndarray):
         self.v.from_numpy(np.ascontiguousarray(v, dtype=self.v.to_numpy().dtype))
+
+    # ------------------------------------------------------------------ checkpoints
+    _STATE_FIELDS = ("u", "v", "acc", "A", "Sp", "state", "phi", "W", "work", "diss", "bext", "damage_f",
+                     "lam", "fcur", "fold")
+
+    def get_state(self) -> dict:
+        """The complete mutable state as NumPy arrays (exact copies of the fields) and
+        scalars: everything a step reads besides the reference data built from the
+        specimen, so that ``set_state`` on a fresh Solver of the same specimen continues
+        bitwise like the original."""
+        names = list(self._STATE_FIELDS)
+        if self.model == "algorithm1":
+            names += ["g_alg", "q_alg"]
+        d = {k: getattr(self, k).to_numpy() for k in names}
+        d["t"] = np.float64(self.t)
+        d["n_steps"] = np.int64(self.n_steps)
+        d["dt"] = np.float64(self.dt)
+        d["n"] = np.int64(self.n)
+        d["n_bonds"] = np.int64(self.n_bonds)
+        d["model"] = np.array(self.model)
+        d["real"] = np.array("f64" if self.real == ti.f64 else "f32")
+        d["adr_ready"] = np.int8(bool(getattr(self, "_adr_ready", False)))
+        d["adr_first"] = np.int8(bool(getattr(self, "_adr_first", False)))
+        return d
+
+    def set_state(self, d: dict):
+        """Restore a state from ``get_state`` (of a Solver of the same specimen, model,
+        precision and dt); raises ValueError on any mismatch before changing anything."""
+        real = "f64" if self.real == ti.f64 else "f32"
+        checks = (("model", self.model), ("real", real))
+        for k, want in checks:
+            if str(d[k]) != want:
+                raise ValueError(f"state {k} is {str(d[k])!r}, this solver has {want!r}")
+        for k, want in (("n", self.n), ("n_bonds", self.n_bonds)):
+            if int(d[k]) != want:
+                raise ValueError(f"state {k} = {int(d[k])}, this solver has {want}")
+        if float(d["dt"]) != self.dt:
+            raise ValueError(f"state dt = {float(d['dt'])!r} s, this solver has dt = {self.dt!r} s")
+        names = list(self._STATE_FIELDS)
+        if self.model == "algorithm1":
+            names += ["g_alg", "q_alg"]
+        arrays = {}
+        for k in names:
+            fld = getattr(self, k)
+            want = fld.to_numpy()
+            a = np.asarray(d[k])
+            if a.shape != want.shape or a.dtype != want.dtype:
+                raise ValueError(f"state field {k}: {a.dtype}{a.shape}, this solver has {want.dtype}{want.shape}")
+            arrays[k] = np.ascontiguousarray(a)
+        for k, a in arrays.items():
+            getattr(self, k).from_numpy(a)
+        self.t = float(d["t"])
+        self.n_steps = int(d["n_steps"])
+        self._adr_ready = bool(int(d["adr_ready"]))
+        self._adr_first = bool(int(d["adr_first"]))
