@@ -149,6 +149,7 @@ class Solver:
         self.lam = ti.field(r, n)  # ADR fictitious density per unit volume / dt^2
         self.fcur = ti.Vector.field(2, r, n)
         self.fold = ti.Vector.field(2, r, n)
+        self.adr_nd = ti.Vector.field(2, ti.f64, n)
         if self.model == "algorithm1":
             self.g_alg = ti.field(r, max(nb, 1))
             self.q_alg = ti.field(r, max(nb, 1))
@@ -552,20 +553,23 @@ class Solver:
             self.fcur[p] = f + self._body_force(p, t)
 
     @ti.kernel
-    def _adr_damping(self, dt: ti.f64) -> ti.types.vector(2, ti.f64):
-        """Numerator u.K.u (local diagonal stiffness from the force change) and u.u."""
-        out = ti.Vector([0.0, 0.0], ti.f64)
+    def _adr_damping(self, dt: ti.f64):
+        """Per particle: numerator u.K.u (local diagonal stiffness from the force change)
+        and u.u of the damping coefficient, summed on the host in a fixed order so that
+        ADR runs are reproducible bit for bit on a multi-core CPU."""
         for i in range(self.n):
             free = ti.Vector([1.0, 1.0], self.real)
             if self.vgroup[i] >= 0:
                 free = 1 - self.vmask[i]
+            num = ti.cast(0.0, ti.f64)
+            den = ti.cast(0.0, ti.f64)
             for c in ti.static(range(2)):
                 vi = self.v[i][c]
                 if free[c] > 0 and vi != 0:
                     k = -(self.fcur[i][c] - self.fold[i][c]) / (self.lam[i] * dt * vi)
-                    out[0] += ti.cast(self.u[i][c] * k * self.u[i][c], ti.f64)
-                out[1] += ti.cast(free[c] * self.u[i][c] * self.u[i][c], ti.f64)
-        return out
+                    num += ti.cast(self.u[i][c] * k * self.u[i][c], ti.f64)
+                den += ti.cast(free[c] * self.u[i][c] * self.u[i][c], ti.f64)
+            self.adr_nd[i] = ti.Vector([num, den])
 
     @ti.kernel
     def _adr_update(self, dt: ti.f64, c: ti.f64, first: ti.i32, t_half: ti.f64):
@@ -615,7 +619,8 @@ class Solver:
             self._adr_force(self.t)
             c = 0.0
             if not self._adr_first:
-                num, den = self._adr_damping(dt)
+                self._adr_damping(dt)
+                num, den = (float(v) for v in self.adr_nd.to_numpy().sum(axis=0))
                 c = 2.0 * math.sqrt(num / den) if den > 0 and num > 0 else 0.0
                 c = min(c, 1.9 / dt)
             self._adr_update(dt, c, int(self._adr_first), self.t + 0.5 * dt)
