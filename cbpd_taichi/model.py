@@ -59,7 +59,8 @@ def make_shape(spec: dict, key: str = "shape", inclusive: bool = False) -> lat.S
         return lat.Circle(tuple(spec["center"]), r * (1 + eps) if inclusive else r)
     if t == "annulus":
         r0, r1 = spec["r"]
-        return lat.Annulus(tuple(spec["center"]), float(r0) * (1 - eps if inclusive else 1), float(r1) * (1 + eps if inclusive else 1))
+        lo, hi = (1 - eps, 1 + eps) if inclusive else (1.0, 1.0)
+        return lat.Annulus(tuple(spec["center"]), float(r0) * lo, float(r1) * hi)
     raise SceneError(f"{key}.type: unknown shape {t!r}; use rectangle, circle, annulus or all", f"{key}.type")
 
 

@@ -79,7 +79,8 @@ class Num:
             v = float(v)
         if not math.isfinite(v):
             ctx.fail(key, f"must be finite, got {v!r}", self._fix())
-        for op, bound, word in (("gt", self.gt, ">"), ("ge", self.ge, ">="), ("lt", self.lt, "<"), ("le", self.le, "<=")):
+        checks = (("gt", self.gt, ">"), ("ge", self.ge, ">="), ("lt", self.lt, "<"), ("le", self.le, "<="))
+        for op, bound, word in checks:
             if bound is None:
                 continue
             ok = {"gt": v > bound, "ge": v >= bound, "lt": v < bound, "le": v <= bound}[op]
@@ -154,9 +155,11 @@ class Vec:
 
     def check(self, v, key, ctx):
         if not isinstance(v, (list, tuple)) or (self.n is not None and len(v) != self.n):
-            ctx.fail(key, f"expected a list of {self.n} values, got {v!r}", f"write [{', '.join(['a'] * (self.n or 2))}].")
-        out = [None if (x is None and self.nullable) else self.item.check(x, f"{key}[{i}]", ctx) for i, x in enumerate(v)]
-        if self.increasing and None not in out and not all(a < b for a, b in zip(out, out[1:])):
+            ctx.fail(key, f"expected a list of {self.n} values, got {v!r}",
+                     f"write [{', '.join(['a'] * (self.n or 2))}].")
+        out = [None if (x is None and self.nullable) else self.item.check(x, f"{key}[{i}]", ctx)
+               for i, x in enumerate(v)]
+        if self.increasing and None not in out and not all(a < b for a, b in zip(out, out[1:], strict=False)):
             ctx.fail(key, f"values must increase, got {v!r}", "write [low, high].")
         return out
 
@@ -224,7 +227,8 @@ class Tagged:
 
     def check(self, v, key, ctx):
         if not isinstance(v, dict):
-            ctx.fail(key, f"expected a mapping with '{self.tag}', got {v!r}", f"add {self.tag}: one of {list(self.variants)}.")
+            ctx.fail(key, f"expected a mapping with '{self.tag}', got {v!r}",
+                     f"add {self.tag}: one of {list(self.variants)}.")
         t = v.get(self.tag, self.default)
         if t is None:
             ctx.fail(f"{key}.{self.tag}", "is missing.", f"add {self.tag}: one of {list(self.variants)}.")
@@ -303,7 +307,8 @@ SCENE = Dict(
              "plane": Str(("strain", "stress")), "thickness": POS_M, "calibration": Str(("lattice", "continuum")),
              "critical_energy": Str(("corrected", "paper_eq41")), "tension_only": Bool()},
             required=("E", "rho", "thickness"), one_of=(("G_c", "K_Ic"),),
-            defaults={"model": "cbpd", "plane": "strain", "calibration": "lattice", "critical_energy": "corrected", "tension_only": False},
+            defaults={"model": "cbpd", "plane": "strain", "calibration": "lattice", "critical_energy": "corrected",
+                      "tension_only": False},
         ),
         "boundary": ListOf(BC),
         "time": Dict({"t_end": Num("s", gt=0), "dt": Num("s", gt=0), "safety": Num(gt=0, le=1),

@@ -542,7 +542,8 @@ class Solver:
             acc = ti.cast(0.0, self.real)
             for b in range(self.row_ptr[i], self.row_ptr[i + 1]):
                 L = (self.X[self.col[b]] - self.X[i]).norm()
-                acc += ti.cast(self.wgt[b], self.real) * (self.c_n / L + 2.0 * ti.abs(self.k_t) * self.A[i][0] / (L * L))
+                w = ti.cast(self.wgt[b], self.real)
+                acc += w * (self.c_n / L + 2.0 * ti.abs(self.k_t) * self.A[i][0] / (L * L))
             self.lam[i] = acc
 
     @ti.kernel

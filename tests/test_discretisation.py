@@ -9,7 +9,6 @@ from helpers import scene
 from cbpd_taichi import lattice as lat
 from cbpd_taichi.model import SceneError, build_specimen
 from cbpd_taichi.simulation import Simulation, TimeStepError, choose_dt
-from cbpd_taichi.solver import Solver
 
 
 @pytest.mark.parametrize("kind", ["square", "hex"])
