@@ -395,6 +395,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     view.add_parser(sub)
 
+    from . import sweep
+
+    sweep.add_parser(sub)
+
     ls = sub.add_parser("list", help="list the registered scenes")
     ls.set_defaults(func=_list)
 

@@ -192,6 +192,25 @@ def build_specimen(scene: dict) -> Specimen:
     return spec
 
 
+def _layer_depth(spec: Specimen, sel: np.ndarray, bc: dict, kind: str) -> float:
+    """Default depth [m] of a loaded layer: the selected particles' area divided by the
+    length of the loaded edge, so the total force is value x length x thickness on any
+    lattice and spacing. The edge length is the particles' extent across the load
+    direction (traction) or the mean circumference about the centre (pressure), plus one
+    lattice spacing."""
+    area = lat.cell_area(spec.lattice, spec.dx) * int(sel.sum())
+    x = spec.x[sel]
+    if kind == "pressure":
+        c = np.asarray(bc.get("center", bc["region"].get("center", (0.0, 0.0))), float)
+        length = 2 * math.pi * float(np.linalg.norm(x - c, axis=1).mean())
+    else:
+        d = np.asarray(bc["value"], float)
+        d = d / (np.linalg.norm(d) or 1.0)
+        across = x @ np.array([-d[1], d[0]])
+        length = float(np.ptp(across)) + spec.dx
+    return area / length
+
+
 def _apply_bc(spec: Specimen, bc: dict, key: str):
     t = bc["type"]
     if t not in BC_TYPES:
@@ -224,7 +243,7 @@ def _apply_bc(spec: Specimen, bc: dict, key: str):
         if (spec.bgroup[sel] >= 0).any():
             raise SceneError(f"{key}.region: overlaps an earlier traction/pressure load; "
                              "each particle may have one", f"{key}.region")
-        layer = float(bc.get("layer", spec.dx))
+        layer = float(bc["layer"]) if "layer" in bc else _layer_depth(spec, sel, bc, t)
         spec.bgroup[sel] = g
         if t == "traction":
             spec.bamp[sel] = np.asarray(bc["value"], float) / layer

@@ -6,8 +6,8 @@
 #   top and bottom edges, t0 = 50 us; dx = 0.5 mm, delta = 1.5 mm, dt = 0.05 us.
 # Choices the paper leaves open: plate 100 mm x 40 mm with a notch from the left edge to
 #   the centre at mid-height (the Song, Wang & Belytschko set-up the paper follows); the
-#   traction is a body force sigma/dx on the top and bottom particle rows; those rows never
-#   fail; plane strain; thickness h = dx. 200 x 80 = 16,000 particles (the paper counts 17,200).
+#   traction is a body force on the top and bottom particle rows carrying sigma x length x h
+#   (on any lattice and spacing); those rows never fail; plane strain; thickness h = dx. 200 x 80 = 16,000 particles (the paper counts 17,200).
 #   Critical bond energy: the paper's own Eq. 41 (critical_energy: paper_eq41), which in 2D
 #   stores G_eff = 8 h/(3 pi delta) G_c = 0.28 G_c at h = dx (physics notes sec. 5). With the
 #   corrected 2D w_c = 3 G_c/(2 h delta^3) (--set material.critical_energy=corrected) the
@@ -40,13 +40,11 @@ material:
 boundary:
   - type: traction
     region: {type: rectangle, x: [null, null], y: [0.0395, 0.04]}
-    value: [0.0, 1.0e6]              # [Pa]
-    layer: 0.0005                    # [m] depth of the loaded row
+    value: [0.0, 1.0e6]              # [Pa] on the top row (layer depth from the lattice)
     time: {type: ramp, t1: 50.0e-6}  # [s]
   - type: traction
     region: {type: rectangle, x: [null, null], y: [0.0, 0.0005]}
     value: [0.0, -1.0e6]
-    layer: 0.0005
     time: {type: ramp, t1: 50.0e-6}
   - {type: no_fail, region: {type: rectangle, y: [0.0385, 0.04]}}
   - {type: no_fail, region: {type: rectangle, y: [0.0, 0.0015]}}

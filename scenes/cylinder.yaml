@@ -44,7 +44,6 @@ boundary:
     region: {type: annulus, center: [0.0, 0.0], r: [0.0, 0.082]}
     center: [0.0, 0.0]
     value: 10.0e9       # [Pa]
-    layer: 0.002        # [m]
     time: {type: exp, tau: 1.0e-4}   # [s]
 time:
   t_end: 75.0e-6      # [s]

@@ -17,8 +17,9 @@
 #     paper's initiation times are consistent with it, and not with the corrected 2D
 #     w_c = 3 G_c/(2 h delta^3), under which this beam does not crack by 540 us
 #     (--set material.critical_energy=corrected);
-#   * impact on the 5 top particles at midspan (x = 112..116 mm), supports fix u_y of the
-#     3 bottom particles at each support; bonds within 4 mm of the load and supports never
+#   * impact on the top particles at midspan (x = 111.5..116.5 mm, 5 at dx = 1 mm), supports
+#     fix u_y of the bottom particles within 1.1 mm of each support (regions that hold for
+#     dx = 0.5, 1 and 2 mm); bonds within 4 mm of the load and supports never
 #     break (no-fail zones) so the crack is not the local crushing there;
 #   * plane strain (the paper derives plane-strain constants), thickness h = dx (results
 #     do not depend on h with the 2D critical energy, physics notes sec. 5).
@@ -52,12 +53,12 @@ material:
   critical_energy: paper_eq41   # the paper's Eq. 41 (see the header)
 boundary:
   - type: velocity                                   # impact at the top centre
-    region: {type: rectangle, x: [0.1115, 0.1165], y: [0.0755, 0.076]}
+    region: {type: rectangle, x: [0.1115, 0.1165], y: [0.0749, null]}   # top row, any dx
     components: [y]
     value: -0.065                                    # [m/s]
     time: {type: ramp, t1: 196.0e-6}                 # [s]
-  - {type: fixed, region: {type: rectangle, x: [0.0114, 0.0136], y: [0.0, 0.0006]}, components: [y]}
-  - {type: fixed, region: {type: rectangle, x: [0.2144, 0.2166], y: [0.0, 0.0006]}, components: [y]}
+  - {type: fixed, region: {type: rectangle, x: [0.0114, 0.0136], y: [null, 0.0011]}, components: [y]}
+  - {type: fixed, region: {type: rectangle, x: [0.2144, 0.2166], y: [null, 0.0011]}, components: [y]}
   - {type: no_fail, region: {type: circle, center: [0.114, 0.076], radius: 0.004}}
   - {type: no_fail, region: {type: circle, center: [0.0125, 0.0], radius: 0.004}}
   - {type: no_fail, region: {type: circle, center: [0.2155, 0.0], radius: 0.004}}

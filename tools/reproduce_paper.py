@@ -1,0 +1,19 @@
+"""Reproduce Zhou et al. (2017): run the paper's studies (scenes/sweeps/*.yaml) as parallel
+sweeps, check the plate with a hole against FEM, and write DIR/report.md with tables, trend
+checks and figures (see cbpd_taichi/report.py).
+
+    python tools/reproduce_paper.py [--out DIR] [--workers N] [--quick] [--rerun] [--study NAME]
+
+--quick shrinks everything (coarse lattices, fewer steps) into a smoke test of about a minute on
+2 cores; the full reproduction runs the paper's resolutions (tens of minutes on 2 cores).
+Existing sweep results in DIR made in the same mode are reused unless --rerun.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from cbpd_taichi.report import main
+
+if __name__ == "__main__":  # the guard matters: worker processes are spawned and re-import this file
+    sys.exit(main())
