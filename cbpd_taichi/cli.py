@@ -271,7 +271,7 @@ def _print_summary(s):
 def _make_render_hook(args, scene, spec):
     from .frames import FrameWriter
 
-    return FrameWriter(scene, spec, renderer=args.renderer, quiet=args.quiet)
+    return FrameWriter(scene, spec, renderer=args.renderer, quiet=args.quiet, vtu=getattr(args, "vtu", False))
 
 
 def _render(args) -> int:
@@ -303,7 +303,7 @@ def _render(args) -> int:
         return 2
     size = tuple(int(v) for v in args.size.lower().split("x")) if args.size else None
     fw = FrameWriter(scene, spec, renderer=args.renderer, quiet=args.quiet, size=size,
-                     fields=args.field or None, magnification=args.magnification, out_dir=out)
+                     fields=args.field or None, magnification=args.magnification, out_dir=out, vtu=args.vtu)
     for k, (_, st) in enumerate(states):
         fw(None, k, st)
     for p in fw.finish():
@@ -354,6 +354,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--force", action="store_true", help="allow a non-empty --out folder")
     s.add_argument("--t-end", type=float, default=None, help="simulated end time [s] (overrides time.t_end)")
     s.add_argument("--no-render", action="store_true", help="write no frames or GIF")
+    s.add_argument("--vtu", action="store_true", help="also write vtu/state_NNNN.vtu for ParaView (needs meshio)")
     s.add_argument("--renderer", default="auto", choices=["auto", "ggui", "raster"],
                    help="frame renderer: GGUI offscreen (needs Vulkan) or the pure-Taichi rasteriser")
     s.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
@@ -374,6 +375,7 @@ def build_parser() -> argparse.ArgumentParser:
     rs.add_argument("--arch", default=None, choices=["cpu", "gpu", "cuda", "vulkan"],
                     help="back end (default: the checkpoint's); the precision is always the checkpoint's")
     rs.add_argument("--no-render", action="store_true", help="write no frames or GIF")
+    rs.add_argument("--vtu", action="store_true", help="also write VTU files (needs meshio)")
     rs.add_argument("--renderer", default="auto", choices=["auto", "ggui", "raster"])
     rs.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
     rs.set_defaults(func=_resume)
@@ -388,6 +390,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
     r.add_argument("--out", default=None, help="output folder (default RUN_DIR/render)")
     r.add_argument("--force", action="store_true")
+    r.add_argument("--vtu", action="store_true", help="also write VTU files for ParaView (needs meshio)")
     r.add_argument("--quiet", action="store_true")
     r.set_defaults(func=_render)
 
