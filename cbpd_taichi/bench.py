@@ -1,12 +1,39 @@
-"""Benchmark: one full time step (forces, failure check, update) on the notched-beam
-lattice (228 x 76 particles, dx = 1 mm, m = 3) for the O(N) conjugated-bond kernel,
-the paper's Algorithm-1 kernel and standard bond-based PD, in one run."""
+"""Benchmarks of one full time step (forces, failure check, update).
+
+* :func:`run`: the notched-beam lattice (228 x 76 particles, dx = 1 mm, m = 3) for
+  the O(N) conjugated-bond kernel, the paper's Algorithm-1 kernel and standard
+  bond-based PD, in one run (``python -m cbpd_taichi bench``).
+* :func:`run_all`: square lattices of about 10k, 100k and 1M particles for m = 3
+  and m = 6, in f64 and f32 (``bench --all``). Each (case, precision, kernel)
+  starts a fresh Taichi runtime (``ti.reset()`` then :func:`cbpd_taichi.init` with
+  ``offline_cache=False``), so the compile time is a cold-cache JIT figure and the
+  fields of one case are freed before the next. Reported per case: ms/step,
+  particle-steps/s, bond updates/s (directed bonds x steps / s), bytes of all the
+  solver's Taichi fields per particle (from field shapes and dtypes) and the time of
+  Solver construction + first step (``compile_s``, cold kernel cache).
+
+The step counts are small for the big cases (each timed repeat lasts about
+``target_s``; best of ``repeats``), and the Algorithm-1 reference, O(family^2) per
+particle, is only run where it takes a few seconds (see :func:`algorithm1_skip`).
+"""
 
 from __future__ import annotations
 
+import contextlib
+import gc
+import math
+import os
+import sys
 import time
 
 import numpy as np
+
+MODELS = ("cbpd", "algorithm1", "bond_based")
+ALL_SIZES = {"10k": 10_000, "100k": 100_000, "1M": 1_000_000}
+ALL_M = (3.0, 6.0)
+ALL_PRECISIONS = ("f64", "f32")
+# the kernels as named in the tables
+NAMES = {"cbpd": "conjugated bond, O(N)", "bond_based": "standard bond-based", "algorithm1": "Algorithm 1 (paper)"}
 
 
 def beam_scene(nx: int = 228, ny: int = 76, m: float = 3.0, dx: float = 1e-3) -> dict:
@@ -20,61 +47,347 @@ def beam_scene(nx: int = 228, ny: int = 76, m: float = 3.0, dx: float = 1e-3) ->
     }
 
 
-def time_model(spec, model: str, n_steps: int, repeats: int = 3) -> tuple[float, float]:
-    """(ms per step, compile+first-step seconds) of ``model`` on ``spec``."""
+# --------------------------------------------------------------------------- runtime
+
+def arch_name() -> str:
+    import taichi as ti
+
+    return str(ti.lang.impl.current_cfg().arch).split(".")[-1]
+
+
+def precision_name() -> str:
+    import taichi as ti
+
+    return "f64" if ti.lang.impl.get_runtime().default_fp == ti.f64 else "f32"
+
+
+@contextlib.contextmanager
+def quiet_stdout():
+    """Taichi prints its banner and 'Starting on arch' to stdout: send them to stderr
+    so that ``--json`` output stays one JSON object per line."""
+    with contextlib.redirect_stdout(sys.stderr):
+        yield
+
+
+def fresh_runtime(arch: str, precision: str):
+    """A new Taichi runtime (fields of earlier solvers freed) with a cold kernel cache."""
+    from . import init
+
+    with quiet_stdout():
+        import taichi as ti
+
+        ti.reset()
+        init(arch, precision, offline_cache=False, log_level="error")
+
+
+# --------------------------------------------------------------------------- memory
+
+def field_bytes(solver) -> dict:
+    """Bytes of every Taichi field the solver holds, by attribute name (shape x
+    components x dtype size; Taichi may add a little padding)."""
+    from taichi.lang.field import Field
+    from taichi.lang.util import to_numpy_type
+
+    out = {}
+    for name, f in vars(solver).items():
+        if isinstance(f, Field):
+            comps = getattr(f, "n", 1) * getattr(f, "m", 1)
+            out[name] = int(np.prod(f.shape)) * comps * np.dtype(to_numpy_type(f.dtype)).itemsize
+    return out
+
+
+def estimate_field_bytes(n: int, n_bonds: int, precision: str, model: str = "cbpd") -> int:
+    """Approximate field bytes of a Solver before it is built (for the memory check;
+    the reported figure is :func:`field_bytes` of the built solver): ~33 reals, 4 f64,
+    2 i32 and 1 u8 per particle; per bond col, wgt (f32), rev (i32), state (u8) and
+    blen, phi (+ g, q for Algorithm 1) reals."""
+    r = 8 if precision == "f64" else 4
+    per_particle = 33 * r + 4 * 8 + 2 * 4 + 1
+    per_bond = 4 + 4 + 4 + 1 + 2 * r + (2 * r if model == "algorithm1" else 0)
+    return n * per_particle + 4 * (n + 1) + n_bonds * per_bond
+
+
+def mem_available() -> int | None:
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return None
+
+
+def peak_rss() -> int | None:
+    try:
+        import resource
+
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    except (ImportError, OSError):
+        return None
+
+
+# --------------------------------------------------------------------------- lattices
+
+def square_specimen(nx: int, ny: int, m: float, dx: float = 1e-3):
+    """Specimen of a free nx x ny square lattice (the material of :func:`beam_scene`).
+
+    The same particles, families (partial-area weights) and reverse bonds as
+    :func:`cbpd_taichi.model.build_specimen` of the rectangle (a test checks it),
+    built from the lattice stencil: seconds instead of minutes at 1M particles and m = 6.
+    """
+    from . import lattice as lat
+    from .model import Specimen, build_specimen
+
+    material = build_specimen(beam_scene(max(8, 2 * math.ceil(m) + 4), max(8, 2 * math.ceil(m) + 4), m, dx)).material
+    delta = m * dx
+    rule = "partial_area"
+    # stencil offsets in (dy, dx) order, so that the columns of each row come out sorted
+    R = lat.search_radius(delta, dx, rule)
+    k = int(math.ceil(R / dx))
+    oy, ox = np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1), indexing="ij")
+    ox, oy = ox.ravel(), oy.ravel()
+    sel = (ox * ox + oy * oy) * dx * dx <= R * R
+    sel &= ~((ox == 0) & (oy == 0))
+    ox, oy = ox[sel], oy[sel]
+    beta_k = lat.family_weights(np.stack([ox, oy], 1) * dx, delta, dx, rule, "square")
+    keep = beta_k > 0
+    ox, oy, beta_k = ox[keep], oy[keep], beta_k[keep]
+    K = len(ox)
+    lin = oy * nx + ox
+    kinv = np.array([np.flatnonzero((ox == -a) & (oy == -b))[0] for a, b in zip(ox, oy, strict=True)])
+
+    n = nx * ny
+    iy, ix = np.divmod(np.arange(n, dtype=np.int64), nx)
+    # the same arithmetic as lattice.fill (origin + i a0 + j a1), so x is bitwise the same
+    x = np.stack([(0.5 * dx + ix * dx) + iy * 0.0, (0.5 * dx + ix * 0.0) + iy * dx], axis=1)
+    tx = (np.arange(nx)[:, None] + ox >= 0) & (np.arange(nx)[:, None] + ox < nx)  # (nx, K)
+    ty = (np.arange(ny)[:, None] + oy >= 0) & (np.arange(ny)[:, None] + oy < ny)  # (ny, K)
+    valid = tx[ix] & ty[iy]  # (n, K): neighbour c of particle p exists
+    del tx, ty
+    row_ptr = np.zeros(n + 1, np.int64)
+    np.cumsum(valid.sum(axis=1), out=row_ptr[1:])
+    nb = int(row_ptr[-1])
+    if nb > np.iinfo(np.int32).max or n * K > np.iinfo(np.int32).max:
+        raise ValueError("more than 2^31 bonds: the lattice is too large for int32 indices")
+    comp = np.cumsum(valid.ravel(), dtype=np.int32)
+    comp -= 1  # CSR position of bond (p, c), at p K + c
+    col = np.empty(nb, np.int32)
+    beta = np.empty(nb, np.float64)
+    rev = np.empty(nb, np.int32)
+    chunk = max(1, (1 << 22) // K)
+    for a in range(0, n, chunk):
+        b = min(n, a + chunk)
+        pp, cc = np.nonzero(valid[a:b])  # row-major: the CSR order
+        pp += a
+        q = pp + lin[cc]
+        lo, hi = row_ptr[a], row_ptr[b]
+        col[lo:hi] = q
+        beta[lo:hi] = beta_k[cc]
+        rev[lo:hi] = comp[q * K + kinv[cc]]
+    del comp, valid
+    family = lat.Family(row_ptr.astype(np.int32), col, beta, rev)
+    vol = np.full(n, lat.cell_area("square", dx) * material.thickness)
+    return Specimen(
+        x=x, vol=vol, family=family, material=material, dx=dx, lattice="square", angle=0.0,
+        cut=np.zeros(nb, bool), nofail=np.zeros(n, bool), vgroup=np.full(n, -1, np.int32),
+        vmask=np.zeros((n, 2)), vamp=np.zeros((n, 2)), bgroup=np.full(n, -1, np.int32),
+        bamp=np.zeros((n, 2)), brad=np.zeros(n), cracks=[])
+
+
+# --------------------------------------------------------------------------- timing
+
+def time_model(spec, model: str, n_steps: int | None = None, repeats: int = 3, target_s: float = 0.4,
+               max_steps: int = 200) -> dict:
+    """Time ``model`` on ``spec`` in the current Taichi runtime.
+
+    ``compile_s``: Solver construction (allocation, upload) + first step, which JIT
+    compiles every kernel; ``ms_per_step``: best over ``repeats`` of ``n_steps``
+    steps (``None``: as many as take about ``target_s``, 1 to ``max_steps``).
+    """
     import taichi as ti
 
     from .solver import Solver
 
     t0 = time.perf_counter()
     s = Solver(spec, 0.5 * spec.material.stable_dt(), model=model)
+    ti.sync()
+    construct_s = time.perf_counter() - t0
     rng = np.random.default_rng(0)
     s.set_displacement(1e-7 * rng.standard_normal((spec.n, 2)))
+    t1 = time.perf_counter()
     s.step(1)
     ti.sync()
+    first_step_s = time.perf_counter() - t1
     compile_s = time.perf_counter() - t0
+    if n_steps is None:
+        t0 = time.perf_counter()
+        s.step(1)
+        ti.sync()
+        one = time.perf_counter() - t0
+        n_steps = int(min(max_steps, max(1, round(target_s / max(one, 1e-6)))))
     best = float("inf")
     for _ in range(repeats):
         t0 = time.perf_counter()
         s.step(n_steps)
         ti.sync()
         best = min(best, (time.perf_counter() - t0) / n_steps)
-    return 1e3 * best, compile_s
+    fb = field_bytes(s)
+    out = {"ms_per_step": 1e3 * best, "compile_s": compile_s, "construct_s": construct_s,
+           "first_step_s": first_step_s, "steps": n_steps, "repeats": repeats,
+           "field_bytes": sum(fb.values()), "finite": bool(np.isfinite(s.energies()["strain"]))}
+    del s
+    return out
 
 
 def run(nx=228, ny=76, m=3.0, steps=200, with_algorithm1=True) -> dict:
-    import taichi as ti
-
+    """The notched-beam lattice, the three kernels in the current runtime (plain ``bench``)."""
     from .model import build_specimen
 
     spec = build_specimen(beam_scene(nx, ny, m))
-    out = {"n_particles": spec.n, "n_bonds": spec.family.n_bonds, "m": m,
-           "arch": str(ti.lang.impl.current_cfg().arch).split(".")[-1],
-           "precision": "f64" if ti.lang.impl.get_runtime().default_fp == ti.f64 else "f32"}
-    ms, comp = {}, {}
+    out = {"n_particles": spec.n, "n_bonds": spec.family.n_bonds, "m": m, "arch": arch_name(),
+           "precision": precision_name()}
+    ms, comp, mem = {}, {}, {}
     for model in ("cbpd", "bond_based", "algorithm1"):
         if model == "algorithm1" and not with_algorithm1:
             ms[model] = None
             continue
         n = steps if model != "algorithm1" else max(3, steps // 40)
-        ms[model], comp[model] = time_model(spec, model, n)
+        r = time_model(spec, model, n)
+        ms[model], comp[model], mem[model] = r["ms_per_step"], r["compile_s"], r["field_bytes"] / spec.n
     out["ms_per_step"] = ms
     out["compile_s"] = comp
+    out["bytes_per_particle"] = mem
     out["ratio_cbpd_over_bond_based"] = ms["cbpd"] / ms["bond_based"]
     out["speedup_over_algorithm1"] = ms["algorithm1"] / ms["cbpd"] if ms["algorithm1"] else None
     return out
 
+
+def algorithm1_skip(n: int, m: float) -> str | None:
+    """Why the O(family^2) Algorithm-1 reference is not timed on a case (None: it is)."""
+    if n > 50_000:
+        return ("skipped for the 100k and 1M lattices: O(family^2) pair loop with two acos per pair "
+                "(~3 s per step at 100k, m = 3, on a 2-core CPU)")
+    if m > 3:
+        return "skipped for m = 6: ~13x the pairs per particle of m = 3 (estimated ~2 s per step at 10k)"
+    return None
+
+
+def run_case(size: str, m: float, precisions=ALL_PRECISIONS, arch: str = "cpu", repeats: int = 3,
+             target_s: float = 0.4, spec=None, mem_limit: int | None = None):
+    """Yield one result dict per precision for a square lattice of ~ALL_SIZES[size] particles."""
+    side = int(round(math.sqrt(ALL_SIZES[size])))
+    t0 = time.perf_counter()
+    if spec is None:
+        spec = square_specimen(side, side, m)
+    build_s = time.perf_counter() - t0
+    n, nb = spec.n, spec.family.n_bonds
+    for prec in precisions:
+        r = {"case": f"square {side}x{side}, m={m:g}", "n_particles": n, "n_bonds": nb, "m": m,
+             "precision": prec, "arch": None, "specimen_build_s": build_s}
+        est = estimate_field_bytes(n, nb, prec)
+        avail = mem_limit if mem_limit is not None else mem_available()
+        # numpy copies made while the solver uploads: ~ 60 bytes per directed bond
+        need = est + 60 * nb
+        if avail is not None and need > 0.8 * avail:
+            r.update(skipped=f"needs ~{need / 2**30:.1f} GiB, {avail / 2**30:.1f} GiB available",
+                     arch=arch, bytes_per_particle=est / n, bytes_per_particle_estimated=True,
+                     ms_per_step={k: None for k in MODELS}, compile_s={k: None for k in MODELS})
+            yield r
+            continue
+        ms, comp, mem, steps, notes, jit = {}, {}, {}, {}, {}, {}
+        for model in MODELS:
+            why = algorithm1_skip(n, m) if model == "algorithm1" else None
+            if why:
+                ms[model] = comp[model] = mem[model] = steps[model] = jit[model] = None
+                notes[model] = why
+                continue
+            fresh_runtime(arch, prec)
+            r["arch"] = arch_name()
+            t = time_model(spec, model, None, repeats=repeats, target_s=target_s,
+                           max_steps=20 if model == "algorithm1" else 200)
+            ms[model], comp[model], steps[model] = t["ms_per_step"], t["compile_s"], t["steps"]
+            mem[model] = t["field_bytes"] / n
+            # the JIT of the three step kernels: first step less a warm step
+            jit[model] = {"construct_s": t["construct_s"], "first_step_s": t["first_step_s"],
+                          "step_kernels_jit_s": max(0.0, t["first_step_s"] - 1e-3 * t["ms_per_step"])}
+            if not t["finite"]:
+                notes[model] = "non-finite energy after the timed steps"
+            gc.collect()
+        c = ms["cbpd"]
+        r.update(
+            ms_per_step=ms, compile_s=comp, compile_detail=jit, steps=steps,
+            bytes_per_particle=mem["cbpd"], bytes_per_particle_by_kernel=mem,
+            bytes_per_bond=(mem["cbpd"] * n) / nb if nb else None,
+            particle_steps_per_s={k: (n / (v * 1e-3) if v else None) for k, v in ms.items()},
+            bond_updates_per_s={k: (nb / (v * 1e-3) if v else None) for k, v in ms.items()},
+            ratio_cbpd_over_bond_based=c / ms["bond_based"],
+            speedup_over_algorithm1=ms["algorithm1"] / c if ms["algorithm1"] else None,
+            peak_rss_bytes=peak_rss(),
+            loadavg_1min=os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
+        )
+        if notes:
+            r["notes"] = notes
+        yield r
+        gc.collect()
+
+
+def run_all(sizes=tuple(ALL_SIZES), ms_=ALL_M, precisions=ALL_PRECISIONS, arch: str = "cpu", repeats: int = 3,
+            target_s: float = 0.4):
+    """Yield the result of every (size, m, precision) case, smallest first."""
+    for size in sizes:
+        for m in ms_:
+            yield from run_case(size, m, precisions, arch, repeats, target_s)
+            gc.collect()
+
+
+# --------------------------------------------------------------------------- output
 
 def format_table(r: dict) -> str:
     ms = r["ms_per_step"]
     lines = [f"lattice: {r['n_particles']} particles, {r['n_bonds']} directed bonds, m = {r['m']:g}, "
              f"arch {r['arch']}, {r['precision']}",
              f"{'kernel':<28}{'ms/step':>10}{'vs bond-based':>16}"]
-    names = {"cbpd": "conjugated bond, O(N)", "bond_based": "standard bond-based", "algorithm1": "Algorithm 1 (paper)"}
     for k in ("bond_based", "cbpd", "algorithm1"):
         if ms.get(k) is None:
             continue
-        lines.append(f"{names[k]:<28}{ms[k]:>10.3f}{ms[k] / ms['bond_based']:>15.2f}x")
+        lines.append(f"{NAMES[k]:<28}{ms[k]:>10.3f}{ms[k] / ms['bond_based']:>15.2f}x")
     if r.get("speedup_over_algorithm1"):
         lines.append(f"O(N) kernel is {r['speedup_over_algorithm1']:.1f}x faster than Algorithm 1")
     return "\n".join(lines)
+
+
+def _fmt(v, spec):
+    return "-" if v is None else format(v, spec)
+
+
+def table_header() -> str:
+    return (f"{'particles':>10} {'m':>2} {'prec':>4} {'bonds':>11} {'B/part':>7} "
+            f"{'cbpd ms':>9} {'bb ms':>9} {'alg1 ms':>9} {'cbpd/bb':>7} {'alg1/cbpd':>9} "
+            f"{'cbpd Mbond/s':>12} {'cbpd Mpart/s':>12} {'compile s':>10}")
+
+
+def table_row(r: dict) -> str:
+    ms = r["ms_per_step"]
+    if r.get("skipped"):
+        return f"{r['n_particles']:>10} {r['m']:>2g} {r['precision']:>4} {r['n_bonds']:>11}  skipped: {r['skipped']}"
+    bu, ps = r["bond_updates_per_s"]["cbpd"], r["particle_steps_per_s"]["cbpd"]
+    return (f"{r['n_particles']:>10} {r['m']:>2g} {r['precision']:>4} {r['n_bonds']:>11} "
+            f"{r['bytes_per_particle']:>7.0f} {_fmt(ms['cbpd'], '9.3f')} {_fmt(ms['bond_based'], '9.3f')} "
+            f"{_fmt(ms['algorithm1'], '9.2f')} {r['ratio_cbpd_over_bond_based']:>7.2f} "
+            f"{_fmt(r['speedup_over_algorithm1'], '9.1f')} {bu / 1e6:>12.1f} {ps / 1e6:>12.2f} "
+            f"{r['compile_s']['cbpd']:>10.2f}")
+
+
+def machine() -> str:
+    name = None
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    name = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    load = f", load average {os.getloadavg()[0]:.2f}" if hasattr(os, "getloadavg") else ""
+    return f"{name or 'unknown CPU'}, {os.cpu_count()} logical cores{load}"

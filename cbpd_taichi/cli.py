@@ -59,7 +59,7 @@ def _bench(args) -> int:
         ms = tuple(float(v) for v in args.m.split(",")) if args.m else bench.ALL_M
         if not args.json:
             print(f"machine: {bench.machine()}; arch {args.arch}; cold kernel cache (offline_cache=False); "
-                  "best of 3 repeats, ms per full step")
+                  "best of 3 repeats, ms per full step; compile s = Solver construction + first step (cbpd)")
             print(bench.table_header())
         for r in bench.run_all(sizes, ms, precs, args.arch, target_s=args.target_s):
             print(json.dumps(r) if args.json else bench.table_row(r), flush=True)

@@ -203,6 +203,29 @@ class Solver:
 
     # ------------------------------------------------------------------ helpers
     @ti.func
+    def _stretch(self, xi, eta, ly, L):
+        """Bond stretch (|y| - L) / L of y = xi + eta [-]. In f32 from the relative
+        displacement eta: |y| - L cancels (|y| ~ 1e-3 m, |y| - L ~ 1e-7 m) and fast math
+        may round y at ulp(X); (2 xi.eta + eta.eta) / ((|y| + L) L) is the same for |xi| = L
+        without the cancellation, and exactly 0 at eta = 0."""
+        s = ti.cast(0.0, self.real)
+        if ti.static(self.real == ti.f64):
+            s = (ly - L) / L
+        else:
+            s = (2.0 * xi.dot(eta) + eta.dot(eta)) / ((ly + L) * L)
+        return s
+
+    @ti.func
+    def _bond_cross(self, xi, eta, y):
+        """xi x y (= xi x eta), in f32 from eta (see ``_stretch``)."""
+        c = ti.cast(0.0, self.real)
+        if ti.static(self.real == ti.f64):
+            c = _cross(xi, y)
+        else:
+            c = _cross(xi, eta)
+        return c
+
+    @ti.func
     def _fac(self, g, t):
         ty = self.gtype[g]
         p = self.gpar[g]
@@ -283,17 +306,18 @@ class Solver:
                     j = self.col[b]
                     xi = self.X[j] - xi_i
                     y = xi + self.u[j] - ui
+                    eta = self.u[j] - ui  # f32: see _stretch
                     # the bond's rotation: bitwise the same seen from either end (cross and
                     # dot products are unchanged when both vectors flip), so both ends take
                     # the same failure decision; then relative to each end's psi
-                    r = _angle(_cross(xi, y), xi.dot(y))
+                    r = _angle(self._bond_cross(xi, eta, y), xi.dot(y))
                     d = _wrap1(r - psi_i)
                     w = ti.cast(self.wgt[b], self.real)
                     broke = False
                     if ti.static(fail):
                         if self.breakable[i] and self.breakable[j]:
                             L = self.blen[b]
-                            s = (y.norm() - L) / L
+                            s = self._stretch(xi, eta, y.norm(), L)
                             sp_j = self.Sp[j]
                             d_j = _wrap1(r - sp_j[3])
                             q = (sp_i[2] - 2 * d * sp_i[1] + d * d * sp_i[0]) + (
@@ -305,9 +329,10 @@ class Solver:
                                 self.state[b] = ti.u8(0)
                                 broke = True
                                 # the bond at the start of the step: u_old = u - dt v_half
+                                etao = eta - dt * (self.v[j] - self.v[i])
                                 yo = y - dt * (self.v[j] - self.v[i])
-                                so = (yo.norm() - L) / L
-                                do = _wrap1(_angle(_cross(xi, yo), xi.dot(yo)) - psi_i)
+                                so = self._stretch(xi, etao, yo.norm(), L)
+                                do = _wrap1(_angle(self._bond_cross(xi, etao, yo), xi.dot(yo)) - psi_i)
                                 e_diss += 0.125 * self.c_n * L * (s * s + so * so) * w
                                 a0 += w
                                 a1 += w * d
@@ -402,9 +427,10 @@ class Solver:
                 j = self.col[b]
                 xi = self.X[j] - xp
                 y = xi + self.u[j] - up
+                eta = self.u[j] - up  # f32: see _stretch
                 L = self.blen[b]
                 ly = y.norm()
-                s = (ly - L) / L
+                s = self._stretch(xi, eta, ly, L)
                 w = ti.cast(self.wgt[b], self.real)
                 e_bond = 0.5 * cn * s * s * L
                 use = True
@@ -493,8 +519,9 @@ class Solver:
                 if self.state[b] and self.breakable[p] and self.breakable[j]:
                     xi = self.X[j] - xp
                     y = xi + self.u[j] - up
+                    eta = self.u[j] - up  # f32: see _stretch
                     L = xi.norm()
-                    s = (y.norm() - L) / L
+                    s = self._stretch(xi, eta, y.norm(), L)
                     e_bond = 0.5 * self.c_n * s * s * L
                     if ti.static(self.model != "bond_based"):
                         _, _, q_p, q_j = self._bond_terms(p, b, j, xi, y)
