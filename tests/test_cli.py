@@ -108,6 +108,10 @@ BAD = [
     ("nu too large", {"material": {"nu": 0.5}}, "material.nu", "< 0.5"),
     ("nu beyond lattice limit", {"material": {"nu": 0.36}}, "nu", "stability limit"),
     ("E <= 0", {"material": {"E": -1.0}}, "material.E", "> 0"),
+    ("rho <= 0", {"material": {"rho": 0.0}}, "material.rho", "> 0"),
+    ("missing E", {"material": {"E": None}}, "material.E", "missing"),
+    ("empty geometry", {"geometry": {"shapes": [{"type": "rectangle", "x": [0, 1e-5], "y": [0, 1e-5]}]}},
+     "geometry.shapes", "no lattice point"),
     ("delta below spacing", {"horizon": {"m": 0.5}}, "horizon.m", ">= 1"),
     ("dt above stable", {"time": {"dt": 1e-5, "safety": None}}, "time.dt", "stable time step"),
     ("crack outside", {"geometry": {"cracks": [{"from": [1.0, 1.0], "to": [2.0, 1.0]}]}}, "geometry.cracks[0]",
@@ -136,6 +140,12 @@ def test_bad_scene_files_give_documented_errors(case, over, key, text, tmp_path)
     assert r.returncode == 2, r.stdout + r.stderr
     assert key in r.stderr and text in r.stderr and str(p) in r.stderr
     assert not out.exists()
+
+
+def test_unknown_arch_is_refused(tmp_path):
+    r = cli("scene", DATA / "tiny.yaml", "--arch", "tpu", "--out", tmp_path / "run")
+    assert r.returncode == 2 and "--arch" in r.stderr and "cpu" in r.stderr
+    assert not (tmp_path / "run").exists()
 
 
 def test_overrides_are_validated(tmp_path):
