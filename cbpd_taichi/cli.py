@@ -95,23 +95,30 @@ def _load_scene(args):
     return path, schema.validate(raw, f"{path}" + (" (with --set overrides)" if sets else ""))
 
 
+def report_input_error(e, path) -> int:
+    """Print a bad-input error (file, key, fix) on stderr; the exit status 2."""
+    from .schema import SceneFileError
+
+    if isinstance(e, SceneFileError) or not hasattr(e, "key"):
+        print(f"error: {e}", file=sys.stderr)
+    else:
+        print(f"error: {path}: {e.key or '(scene)'}: {e}", file=sys.stderr)
+    return 2
+
+
 def _scene(args) -> int:
     from . import init, run
     from .material import MaterialError
     from .model import SceneError
     from .schema import SceneFileError
 
+    path = args.scene
     try:
         path, scene = _load_scene(args)
         spec, dt, dt_stable = run.prepare(scene)
         run_dir = run.make_run_dir(args.out, scene["name"], args.force)
-    except (SceneFileError, run.RunError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except (SceneError, MaterialError) as e:
-        key = getattr(e, "key", None) or "(scene)"
-        print(f"error: {path}: {key}: {e}", file=sys.stderr)
-        return 2
+    except (SceneFileError, run.RunError, SceneError, MaterialError) as e:
+        return report_input_error(e, path)
     try:
         init(args.arch, args.precision)
         renderer = None

@@ -490,13 +490,10 @@ def main_view(args) -> int:
 
     try:
         spec, dt, dt_stable = run.prepare(scene)
-    except (SceneFileError, run.RunError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except (SceneError, MaterialError) as e:
-        key = getattr(e, "key", None) or "(scene)"
-        print(f"error: {path}: {key}: {e}", file=sys.stderr)
-        return 2
+    except (SceneFileError, run.RunError, SceneError, MaterialError) as e:
+        from .cli import report_input_error
+
+        return report_input_error(e, path)
     size = size or default_window_size(spec.x)
     init(getattr(args, "arch", None) or "cpu", "f64")
     import taichi as ti
