@@ -351,8 +351,12 @@ def _release_window():
     when its context goes away, so that happens in a scratch directory, not the caller's."""
     win = _WINDOW["window"]
     _WINDOW.update(window=None, size=None)
-    if win is None:
-        return
+    if win is not None:
+        destroy_window(win)
+
+
+def destroy_window(win):
+    """Destroy a GGUI window in a scratch folder: Dear ImGui writes imgui.ini into the cwd."""
     import os
     import tempfile
 

@@ -586,7 +586,3 @@ def _progress(disabled: bool, total: float):
 
     return Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.percentage:>5.1f}%"),
                     TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(), transient=False)
-
-
-def env_threads():
-    return os.cpu_count()

@@ -427,16 +427,10 @@ def run_loop(window, viewer: Viewer, max_frames: int | None = None) -> int:
 
 
 def _destroy(window):
-    """Destroy the window in a scratch folder: Dear ImGui writes imgui.ini into the cwd."""
-    import tempfile
+    """Destroy the window without leaving imgui.ini in the cwd (see render.destroy_window)."""
+    from .render import destroy_window
 
-    cwd = os.getcwd()
-    with tempfile.TemporaryDirectory(prefix="cbpd_view_") as scratch:
-        os.chdir(scratch)
-        try:
-            window.destroy()
-        finally:
-            os.chdir(cwd)
+    destroy_window(window)
 
 
 def parse_size(text) -> tuple[int, int]:
