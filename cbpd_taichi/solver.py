@@ -46,22 +46,37 @@ def _cross(a, b):
 
 
 @ti.func
+def _atan_series(t):
+    """atan t for |t| < 0.1: the series to t^15 (truncation < t^17/17 < 1e-18)."""
+    z = t * t
+    return t * (((((((-_A15 * z + _A13) * z - _A11) * z + _A9) * z - _A7) * z + _A5) * z - _A3) * z + 1.0)
+
+
+@ti.func
+def _angle_fast(cr, dt):
+    """(atan2(cr, dt), ok) without branches, so that bond loops vectorise: bond
+    rotations are small, and for |cr / dt| < 0.1 with dt > 0 (ok) the series is exact to
+    rounding; other bonds (ok = 0) are left to a scalar pass with the library atan2."""
+    ok = (dt > 0) & (ti.abs(cr) < 0.1 * dt)
+    return _atan_series(cr / dt), ok
+
+
+@ti.func
 def _angle(cr, dt):
-    """atan2(cr, dt). Bond rotations are small: for |t| = |cr/dt| < 0.01 the series of
-    atan to t^7 (truncation < t^9/9 < 1e-19), below 0.1 to t^15 (< 1e-18), else the
-    library atan2 (several times slower)."""
+    """atan2(cr, dt): the series of ``_angle_fast`` where it holds, else the library
+    atan2 (several times slower)."""
     a = cr * 0.0
-    at = ti.abs(cr)
-    if dt > 0 and at < 0.1 * dt:
-        t = cr / dt
-        z = t * t
-        p = ((-_A7 * z + _A5) * z - _A3) * z + 1.0
-        if at > 0.01 * dt:
-            p = ((((((-_A15 * z + _A13) * z - _A11) * z + _A9) * z - _A7) * z + _A5) * z - _A3) * z + 1.0
-        a = t * p
+    if dt > 0 and ti.abs(cr) < 0.1 * dt:
+        a = _atan_series(cr / dt)
     else:
         a = ti.atan2(cr, dt)
     return a
+
+
+@ti.func
+def _wrap1s(a):
+    """``_wrap1`` as selects (no branches)."""
+    return a - ti.select(a > PI, 2.0 * PI, 0.0) + ti.select(a <= -PI, 2.0 * PI, 0.0)
 
 
 @ti.func
@@ -121,9 +136,13 @@ class Solver:
         # neighbour volumes in f32 (the step is memory bound; the same values serve
         # energy, forces and calibration checks, so they stay consistent)
         self.wgt = ti.field(ti.f32, max(nb, 1))
-        self.blen = ti.field(r, max(nb, 1))  # reference bond length |xi| [m]
-        self.phi = ti.field(r, max(nb, 1))  # bond rotation relative to the owner's psi [rad]
+        # reference bond vectors xi = X_j - X_i [m] (a contiguous load instead of a
+        # gather of X_j in the bond loops) and their inverse lengths 1 / |xi| [1/m]
+        self.xi = ti.Vector.field(2, r, max(nb, 1))
+        self.ilen = ti.field(r, max(nb, 1))
         self.rev = ti.field(ti.i32, max(nb, 1))
+        # bond state: 0 broken, 1 intact, 3 intact and unbreakable (an end in a no-fail
+        # zone), 2 broken during the current kernel (its energy not yet booked)
         self.state = ti.field(ti.u8, max(nb, 1))
         # packed per-particle angle state, one gather per neighbour:
         # A = (S0, S1, S2, psi) of this step; Sp = (S0, S1, S2) of the previous step in
@@ -131,6 +150,12 @@ class Solver:
         self.A = ti.Vector.field(4, r, n)
         self.Sp = ti.Vector.field(4, r, n)
         self.W = ti.field(r, n)
+        # within a step (O(N) model): the stretch force density of the first bond pass
+        # [N/m^3], read by the second
+        self.fs = ti.Vector.field(2, r, n if self.model == "cbpd" else 1)
+        # the other displacement buffer [m]: the force kernel of a step reads the
+        # neighbours' displacements from one buffer and drifts them into the other
+        self.u2 = ti.Vector.field(2, r, n if self.model != "algorithm1" else 1)
         self.work = ti.field(ti.f64, n)
         self.diss = ti.field(ti.f64, n)
         self.breakable = ti.field(ti.u8, n)
@@ -167,10 +192,11 @@ class Solver:
             self.col.from_numpy(f.col.astype(np.int32))
             self.wgt.from_numpy((f.beta * s.vol[f.col]).astype(np.float32))
             xi = s.x[f.col] - s.x[f.rows()]
-            self.blen.from_numpy(np.sqrt(np.einsum("ij,ij->i", xi, xi)).astype(rt))
+            self.xi.from_numpy(xi.astype(rt))
+            self.ilen.from_numpy((1.0 / np.sqrt(np.einsum("ij,ij->i", xi, xi))).astype(rt))
 
             self.rev.from_numpy(f.rev.astype(np.int32))
-            self.state.from_numpy((~s.cut).astype(np.uint8))
+            self.state.from_numpy(self._initial_state())
         self.breakable.from_numpy((~s.nofail).astype(np.uint8))
         self.vgroup.from_numpy(s.vgroup.astype(np.int32))
         self.vmask.from_numpy(s.vmask.astype(rt))
@@ -183,6 +209,11 @@ class Solver:
             self.gpar.from_numpy(np.array([[g["t1"], g["tau"], *g["center"]] for g in s.groups], rt))
         self.reset_state()
 
+    def _initial_state(self) -> np.ndarray:
+        s, f = self.spec, self.spec.family
+        unbreakable = s.nofail[f.rows()] | s.nofail[f.col]
+        return np.where(s.cut, 0, np.where(unbreakable, 3, 1)).astype(np.uint8)
+
     def reset_state(self):
         """Zero displacement, velocity and accumulators; restore the initial bonds."""
         for fld in (self.u, self.v, self.acc, self.bext):
@@ -191,7 +222,7 @@ class Solver:
             fld.fill(0)
 
         if self.n_bonds:
-            self.state.from_numpy((~self.spec.cut).astype(np.uint8))
+            self.state.from_numpy(self._initial_state())
         self.t = 0.0
         self.n_steps = 0
         self._initial_forces()
@@ -203,17 +234,15 @@ class Solver:
 
     # ------------------------------------------------------------------ helpers
     @ti.func
-    def _stretch(self, xi, eta, ly, L):
-        """Bond stretch (|y| - L) / L of y = xi + eta [-]. In f32 from the relative
-        displacement eta: |y| - L cancels (|y| ~ 1e-3 m, |y| - L ~ 1e-7 m) and fast math
-        may round y at ulp(X); (2 xi.eta + eta.eta) / ((|y| + L) L) is the same for |xi| = L
-        without the cancellation, and exactly 0 at eta = 0."""
-        s = ti.cast(0.0, self.real)
-        if ti.static(self.real == ti.f64):
-            s = (ly - L) / L
-        else:
-            s = (2.0 * xi.dot(eta) + eta.dot(eta)) / ((ly + L) * L)
-        return s
+    def _stretch(self, xi, eta, y, il):
+        """Bond stretch s = |y| / L - 1 of y = xi + eta [-] and s / |y| [1/m], with
+        il = 1 / L = 1 / |xi|, as s = (2 xi.eta + eta.eta) / ((|y| + L) L): no
+        cancellation of |y| - L (|y| ~ 1e-3 m, |y| - L ~ 1e-7 m, which f32 cannot
+        resolve), exactly 0 at eta = 0 in either precision, bitwise the same from both
+        ends of the bond, and a single division for both numbers."""
+        ly = y.norm()
+        sl = (2.0 * xi.dot(eta) + eta.dot(eta)) * il * il / ((ly * il + 1.0) * ly)
+        return sl * ly, sl
 
     @ti.func
     def _bond_cross(self, xi, eta, y):
@@ -239,7 +268,7 @@ class Solver:
         return f
 
     @ti.func
-    def _body_force(self, i, t):
+    def _body_force(self, i, t, ufield: ti.template()):
         b = ti.Vector([0.0, 0.0], self.real)
         g = self.bgroup[i]
         if g >= 0:
@@ -247,7 +276,7 @@ class Solver:
             b = self.bamp[i] * f
             if self.brad[i] != 0:
                 c = ti.Vector([self.gpar[g][2], self.gpar[g][3]], self.real)
-                d = self.X[i] + self.u[i] - c
+                d = self.X[i] + ufield[i] - c
                 b += self.brad[i] * f * d / ti.max(d.norm(), 1e-30)
         return b
 
@@ -257,104 +286,169 @@ class Solver:
         """Half kick v += dt/2 a, prescribed velocities at t + dt/2, drift u += dt v;
         the reference rotation psi moves to the mean bond rotation (physics notes sec. 3)."""
         for i in range(self.n):
-            vi = self.v[i] + 0.5 * dt * self.acc[i]
-            g = self.vgroup[i]
-            if g >= 0:
-                m = self.vmask[i]
-                vset = self.vamp[i] * self._fac(g, t_half)
-                vnew = (1 - m) * vi + m * vset
-                # work done by the constraint: its impulse times the prescribed velocity
-                self.work[i] += self.rho * self.vol[i] * (vnew - vi).dot(vset * m)
-                vi = vnew
-            self.v[i] = vi
-            self.u[i] += dt * vi
-            if ti.static(self.model == "cbpd"):
-                sp = self.Sp[i]
-                if sp[0] > 0:
-                    dpsi = sp[1] / sp[0]
-                    psi = _wrap(sp[3] + dpsi)
-                    # the previous sums, seen from the new reference rotation
-                    self.Sp[i] = ti.Vector([sp[0], sp[1] - dpsi * sp[0], sp[2] - 2 * dpsi * sp[1] + dpsi * dpsi * sp[0],
-                                            psi])
+            self._kd(i, self.v[i], self.acc[i], dt, t_half, self.u, self.u)
+
+    @ti.func
+    def _kd(self, i, v0, a0, dt, t_half, src: ti.template(), dst: ti.template()):
+        """The first half of a velocity-Verlet step for particle i from v0, a0, drifting
+        src[i] into dst[i] (see ``_kick_drift``; also fused into the end of the previous
+        step)."""
+        vi = v0 + 0.5 * dt * a0
+        g = self.vgroup[i]
+        if g >= 0:
+            m = self.vmask[i]
+            vset = self.vamp[i] * self._fac(g, t_half)
+            vnew = (1 - m) * vi + m * vset
+            # work done by the constraint: its impulse times the prescribed velocity
+            self.work[i] += self.rho * self.vol[i] * (vnew - vi).dot(vset * m)
+            vi = vnew
+        self.v[i] = vi
+        dst[i] = src[i] + dt * vi
+        if ti.static(self.model == "cbpd"):
+            sp = self.Sp[i]
+            if sp[0] > 0:
+                dpsi = sp[1] / sp[0]
+                psi = _wrap(sp[3] + dpsi)
+                # the previous sums, seen from the new reference rotation; there S1 is 0
+                # (the mean rotation), stored as exactly 0, which ``_bond_fail`` relies on
+                self.Sp[i] = ti.Vector([sp[0], 0.0, sp[2] - 2 * dpsi * sp[1] + dpsi * dpsi * sp[0], psi])
+
+    @ti.func
+    def _bond_fail(self, s, il, d, d_j, sp_i, sp_j):
+        """Energy-based failure test of an intact breakable bond (Eqs. 39-42), its
+        bond-pair part from the previous step's sums: w_bond / L > w_c / L, the same
+        comparison without a division. It reads only numbers that are bitwise the same
+        from both ends of the bond, so both ends take the same decision. The previous
+        sums are in each end's current psi frame, where S1 = 0 (``_kd``); so
+        Q = S2 - 2 d S1 + d^2 S0 = S2 + d^2 S0, one gather fewer."""
+        q = (sp_i[2] + d * d * sp_i[0]) + (sp_j[2] + d_j * d_j * sp_j[0])
+        crit = 0.5 * self.c_n * s * s + 0.25 * self.k_t * q * il > self.w_c * il
+        if ti.static(self.tension_only):
+            crit = crit & (s > 0)
+        return crit
+
+    @ti.func
+    def _bb_fail(self, s, il):
+        """Bond-based failure: 0.5 c_n s^2 L > w_c, without the division."""
+        crit = 0.5 * self.c_n * s * s > self.w_c * il
+        if ti.static(self.tension_only):
+            crit = crit & (s > 0)
+        return crit
 
     @ti.kernel
-    def _sums(self, fail: ti.template(), dt: ti.f64):
-        """Bond rotations dphi and the sums S0, S1, S2 (physics notes sec. 3); with
-        ``fail``, first the energy-based failure of each bond (Eqs. 39-42) with its
-        bond-pair part from the previous step's sums, so that the forces of this step
-        already lack the broken bonds. The energy booked as dissipated is the mean of
-        what the broken bonds held at the start and at the end of the step (the force
-        of the first half step still came from them), which keeps the energy balance
-        second order in dt."""
+    def _sums(self, fail: ti.template(), dt: ti.f64, src: ti.template()):
+        """First bond pass of the O(N) model: bond rotations dphi, the sums S0, S1, S2
+        (physics notes sec. 3) and the stretch part of the force; with ``fail``, first
+        the energy-based failure of each bond (``_bond_fail``), so that the forces of
+        this step already lack the broken bonds.
+
+        The bond loop is a branch-free reduction with no stores, which the compiler
+        vectorises. A particle with a bond that breaks, or whose rotation is too large
+        for the series of ``_angle_fast``, is redone by the scalar ``_sums_rare``."""
         for i in range(self.n):
             s0 = ti.cast(0.0, self.real)
             s1 = ti.cast(0.0, self.real)
             s2 = ti.cast(0.0, self.real)
-            a0 = ti.cast(0.0, self.real)
-            a1 = ti.cast(0.0, self.real)
-            a2 = ti.cast(0.0, self.real)
-            o0 = ti.cast(0.0, self.real)
-            o1 = ti.cast(0.0, self.real)
-            o2 = ti.cast(0.0, self.real)
-            e_diss = ti.cast(0.0, self.real)
+            fs = ti.Vector([0.0, 0.0], self.real)
+            n_rare = 0
             xi_i = self.X[i]
-            ui = self.u[i]
+            ui = src[i]
             sp_i = self.Sp[i]
             psi_i = sp_i[3]
             for b in range(self.row_ptr[i], self.row_ptr[i + 1]):
-                if self.state[b]:
-                    j = self.col[b]
-                    xi = self.X[j] - xi_i
-                    y = xi + self.u[j] - ui
-                    eta = self.u[j] - ui  # f32: see _stretch
-                    # the bond's rotation: bitwise the same seen from either end (cross and
-                    # dot products are unchanged when both vectors flip), so both ends take
-                    # the same failure decision; then relative to each end's psi
-                    r = _angle(self._bond_cross(xi, eta, y), xi.dot(y))
-                    d = _wrap1(r - psi_i)
-                    w = ti.cast(self.wgt[b], self.real)
-                    broke = False
-                    if ti.static(fail):
-                        if self.breakable[i] and self.breakable[j]:
-                            L = self.blen[b]
-                            s = self._stretch(xi, eta, y.norm(), L)
-                            sp_j = self.Sp[j]
-                            d_j = _wrap1(r - sp_j[3])
-                            q = (sp_i[2] - 2 * d * sp_i[1] + d * d * sp_i[0]) + (
-                                sp_j[2] - 2 * d_j * sp_j[1] + d_j * d_j * sp_j[0])
-                            crit = 0.5 * self.c_n * s * s * L + 0.25 * self.k_t * q > self.w_c
-                            if ti.static(self.tension_only):
-                                crit = crit and s > 0
-                            if crit:
-                                self.state[b] = ti.u8(0)
-                                broke = True
-                                # the bond at the start of the step: u_old = u - dt v_half
-                                etao = eta - dt * (self.v[j] - self.v[i])
-                                yo = y - dt * (self.v[j] - self.v[i])
-                                so = self._stretch(xi, etao, yo.norm(), L)
-                                do = _wrap1(_angle(self._bond_cross(xi, etao, yo), xi.dot(yo)) - psi_i)
-                                e_diss += 0.125 * self.c_n * L * (s * s + so * so) * w
-                                a0 += w
-                                a1 += w * d
-                                a2 += w * d * d
-                                o1 += w * do
-                                o2 += w * do * do
-                    if not broke:
-                        self.phi[b] = d
-                        s0 += w
-                        s1 += w * d
-                        s2 += w * d * d
+                st = self.state[b]
+                j = self.col[b]
+                xi = self.xi[b]
+                eta = src[j] - ui  # f32: see _stretch
+                y = xi + eta
+                il = self.ilen[b]
+                s, sl = self._stretch(xi, eta, y, il)
+                # the bond's rotation: bitwise the same seen from either end (cross and
+                # dot products are unchanged when both vectors flip); then relative to
+                # each end's psi
+                r, ok = _angle_fast(self._bond_cross(xi, eta, y), xi.dot(y))
+                d = _wrap1s(r - psi_i)
+                keep = (st != 0) & ok
+                n_rare += ti.cast((st != 0) & (ok == 0), ti.i32)
+                if ti.static(fail):
+                    sp_j = self.Sp[j]
+                    brk = keep & (st == 1) & self._bond_fail(s, il, d, _wrap1s(r - sp_j[3]), sp_i, sp_j)
+                    keep = keep & (brk == 0)
+                    n_rare += ti.cast(brk, ti.i32)
+                w = ti.cast(self.wgt[b], self.real)
+                s0 += ti.select(keep, w, 0.0)
+                s1 += ti.select(keep, w * d, 0.0)
+                s2 += ti.select(keep, w * d * d, 0.0)
+                fs += ti.select(keep, w * sl, 0.0) * y
+            if n_rare > 0:
+                s0, s1, s2, fs = self._sums_rare(i, fail, dt, src)
             self.A[i] = ti.Vector([s0, s1, s2, psi_i])
-            if ti.static(fail):
-                if a0 > 0:
-                    full = (s0 + a0) * (s2 + a2) - (s1 + a1) * (s1 + a1)
-                    new = s0 * s2 - s1 * s1
-                    sp = self.Sp[i]  # the sums at the start of the step, with and without the broken bonds
-                    o0 = a0
-                    full_o = sp[0] * sp[2] - sp[1] * sp[1]
-                    new_o = (sp[0] - o0) * (sp[2] - o2) - (sp[1] - o1) * (sp[1] - o1)
-                    e_diss += 0.25 * self.k_t * ((full - new) + (full_o - new_o))
-                    self.diss[i] += self.vol[i] * e_diss
+            self.fs[i] = self.c_n * fs
+
+    @ti.func
+    def _sums_rare(self, i, fail: ti.template(), dt, src: ti.template()):
+        """``_sums`` of particle i in scalar code: exact atan2 for large rotations, and
+        the failure of bonds, whose energy is booked as dissipated: the mean of what
+        they held at the start and at the end of the step (the force of the first half
+        step still came from them), which keeps the energy balance second order in dt."""
+        s0 = ti.cast(0.0, self.real)
+        s1 = ti.cast(0.0, self.real)
+        s2 = ti.cast(0.0, self.real)
+        fs = ti.Vector([0.0, 0.0], self.real)
+        a0 = ti.cast(0.0, self.real)
+        a1 = ti.cast(0.0, self.real)
+        a2 = ti.cast(0.0, self.real)
+        o1 = ti.cast(0.0, self.real)
+        o2 = ti.cast(0.0, self.real)
+        e_diss = ti.cast(0.0, self.real)
+        xi_i = self.X[i]
+        ui = src[i]
+        sp_i = self.Sp[i]
+        psi_i = sp_i[3]
+        for b in range(self.row_ptr[i], self.row_ptr[i + 1]):
+            st = self.state[b]
+            if st != 0:
+                j = self.col[b]
+                xi = self.xi[b]
+                eta = src[j] - ui
+                y = xi + eta
+                il = self.ilen[b]
+                s, sl = self._stretch(xi, eta, y, il)
+                r = _angle(self._bond_cross(xi, eta, y), xi.dot(y))
+                d = _wrap1(r - psi_i)
+                w = ti.cast(self.wgt[b], self.real)
+                broke = False
+                if ti.static(fail):
+                    if st == 1:
+                        sp_j = self.Sp[j]
+                        broke = self._bond_fail(s, il, d, _wrap1(r - sp_j[3]), sp_i, sp_j)
+                if broke:
+                    self.state[b] = ti.u8(0)
+                    # the bond at the start of the step: u_old = u - dt v_half
+                    etao = eta - dt * (self.v[j] - self.v[i])
+                    yo = y - dt * (self.v[j] - self.v[i])
+                    so, _ = self._stretch(xi, etao, yo, il)
+                    do = _wrap1(_angle(self._bond_cross(xi, etao, yo), xi.dot(yo)) - psi_i)
+                    e_diss += 0.125 * self.c_n * (s * s + so * so) * w / il
+                    a0 += w
+                    a1 += w * d
+                    a2 += w * d * d
+                    o1 += w * do
+                    o2 += w * do * do
+                else:
+                    s0 += w
+                    s1 += w * d
+                    s2 += w * d * d
+                    fs += (w * sl) * y
+        if a0 > 0:
+            full = (s0 + a0) * (s2 + a2) - (s1 + a1) * (s1 + a1)
+            new = s0 * s2 - s1 * s1
+            # the sums at the start of the step, with and without the broken bonds
+            full_o = sp_i[0] * sp_i[2] - sp_i[1] * sp_i[1]
+            new_o = (sp_i[0] - a0) * (sp_i[2] - o2) - (sp_i[1] - o1) * (sp_i[1] - o1)
+            e_diss += 0.25 * self.k_t * ((full - new) + (full_o - new_o))
+            self.diss[i] += self.vol[i] * e_diss
+        return s0, s1, s2, fs
 
     @ti.kernel
     def _alg1_pairs(self):
@@ -389,7 +483,7 @@ class Solver:
                 self.q_alg[b] = q
 
     @ti.func
-    def _bond_terms(self, p, b, j, xi, y):
+    def _bond_terms(self, p, b, j, xi, eta, y):
         """(g_pj, g_jp, Q_p, Q_j) of bond b = p->j from the O(N) sums or Algorithm 1."""
         g_pj = ti.cast(0.0, self.real)
         g_jp = ti.cast(0.0, self.real)
@@ -401,8 +495,9 @@ class Solver:
             q_p, q_j = self.q_alg[b], self.q_alg[rb]
         elif ti.static(self.model == "cbpd"):
             ap, aj = self.A[p], self.A[j]
-            d_p = self.phi[b]
-            d_j = _wrap1(d_p + _wrap1(ap[3] - aj[3]))  # the same rotation in j's frame
+            r = _angle(self._bond_cross(xi, eta, y), xi.dot(y))
+            d_p = _wrap1(r - ap[3])
+            d_j = _wrap1(r - aj[3])  # the same rotation in j's frame
             g_pj = ap[0] * d_p - ap[1]
             g_jp = aj[0] * d_j - aj[1]
             q_p = ap[2] - 2 * d_p * ap[1] + d_p * d_p * ap[0]
@@ -410,87 +505,176 @@ class Solver:
         return g_pj, g_jp, q_p, q_j
 
     @ti.func
-    def _internal(self, p, fail: ti.template()):
-        """Force density on p [N/m^3] and its strain-energy density [J/m^3]. With
-        ``fail``: bond-based PD breaks over-stretched bonds here, before their force is
-        used; the Algorithm-1 reference breaks them for the next step. (The O(N) model
-        breaks bonds in ``_sums``.)"""
+    def _internal(self, p, fail: ti.template(), src: ti.template()):
+        """Force density on p [N/m^3] and the energy density its broken bonds dissipated
+        [J/m^3]. O(N) model: the stretch part of ``_sums`` plus the bond-pair part, from
+        the displacement ``src`` that ``_sums`` used. With ``fail``: bond-based PD breaks
+        over-stretched bonds here, before their force is used; the Algorithm-1 reference
+        breaks them for the next step. (The O(N) model breaks bonds in ``_sums``.) The
+        bond loops of the O(N) and bond-based models are branch-free (vectorised)."""
         f = ti.Vector([0.0, 0.0], self.real)
-        e_str = ti.cast(0.0, self.real)
         e_diss = ti.cast(0.0, self.real)
         xp = self.X[p]
-        up = self.u[p]
         kt = self.k_t
         cn = self.c_n
+        if ti.static(self.model == "cbpd"):
+            ap = self.A[p]
+            up = src[p]
+            n_rare = 0
+            for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
+                st = self.state[b]
+                j = self.col[b]
+                xi = self.xi[b]
+                eta = src[j] - up
+                y = xi + eta
+                # the rotation of _sums, recomputed (a stored one would be a store in
+                # the loop, which stops its vectorisation)
+                r, ok = _angle_fast(self._bond_cross(xi, eta, y), xi.dot(y))
+                n_rare += ti.cast((st != 0) & (ok == 0), ti.i32)
+                aj = self.A[j]
+                d_p = _wrap1s(r - ap[3])
+                d_j = _wrap1s(r - aj[3])  # the same rotation in j's frame
+                g = (ap[0] * d_p - ap[1]) + (aj[0] * d_j - aj[1])  # g_pj + g_jp
+                # k_t (g_pj + g_jp) e_perp / |y|, e_perp = (-y1, y0) / |y|
+                c = ti.select((st != 0) & ok, ti.cast(self.wgt[b], self.real) * g / y.dot(y), 0.0)
+                f += c * ti.Vector([-y[1], y[0]])
+            if n_rare > 0:
+                for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
+                    if self.state[b] != 0:
+                        j = self.col[b]
+                        xi = self.xi[b]
+                        eta = src[j] - up
+                        y = xi + eta
+                        cr = self._bond_cross(xi, eta, y)
+                        dd = xi.dot(y)
+                        _, ok = _angle_fast(cr, dd)
+                        if not ok:
+                            r = _angle(cr, dd)
+                            aj = self.A[j]
+                            g = (ap[0] * _wrap1(r - ap[3]) - ap[1]) + (aj[0] * _wrap1(r - aj[3]) - aj[1])
+                            f += (ti.cast(self.wgt[b], self.real) * g / y.dot(y)) * ti.Vector([-y[1], y[0]])
+            f = self.fs[p] + kt * f
+        elif ti.static(self.model == "bond_based"):
+            up = src[p]
+            n_brk = 0
+            for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
+                st = self.state[b]
+                j = self.col[b]
+                xi = self.xi[b]
+                eta = src[j] - up  # f32: see _stretch
+                y = xi + eta
+                il = self.ilen[b]
+                s, sl = self._stretch(xi, eta, y, il)
+                keep = st != 0
+                if ti.static(fail):
+                    brk = (st == 1) & self._bb_fail(s, il)
+                    keep = keep & (brk == 0)
+                    n_brk += ti.cast(brk, ti.i32)
+                f += ti.select(keep, ti.cast(self.wgt[b], self.real) * sl, 0.0) * y
+            if ti.static(fail):
+                if n_brk > 0:  # rare: the particle again in scalar code, breaking bonds
+                    f *= 0.0
+                    for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
+                        st = self.state[b]
+                        if st != 0:
+                            j = self.col[b]
+                            xi = self.xi[b]
+                            eta = src[j] - up
+                            il = self.ilen[b]
+                            y = xi + eta
+                            s, sl = self._stretch(xi, eta, y, il)
+                            w = ti.cast(self.wgt[b], self.real)
+                            if st == 1 and self._bb_fail(s, il):
+                                self.state[b] = ti.u8(0)
+                                e_diss += 0.25 * cn * s * s * w / il
+                            else:
+                                f += (w * sl) * y
+            f *= cn
+        else:
+            up = self.u[p]
+            for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
+                if self.state[b]:
+                    j = self.col[b]
+                    xi = self.xi[b]
+                    eta = self.u[j] - up  # f32: see _stretch
+                    y = xi + eta
+                    il = self.ilen[b]
+                    s, sl = self._stretch(xi, eta, y, il)
+                    w = ti.cast(self.wgt[b], self.real)
+                    fb = (cn * sl) * y
+                    g_pj, g_jp, q_p, q_j = self._bond_terms(p, b, j, xi, eta, y)
+                    fb += kt * (g_pj + g_jp) / y.dot(y) * ti.Vector([-y[1], y[0]])
+                    if ti.static(fail):
+                        e_bond = 0.5 * cn * s * s / il + 0.25 * kt * (q_p + q_j)
+                        if e_bond > self.w_c and self.state[b] == 1:
+                            self.state[b] = ti.u8(0)
+                    f += w * fb
+        return f, e_diss
+
+    @ti.func
+    def _strain_density(self, p):
+        """Strain-energy density of particle p in the current displacement [J/m^3]
+        (its sums recomputed here; Algorithm 1: from the last geometry pass)."""
+        e = ti.cast(0.0, self.real)
+        xp = self.X[p]
+        up = self.u[p]
+        s0 = ti.cast(0.0, self.real)
+        s1 = ti.cast(0.0, self.real)
+        s2 = ti.cast(0.0, self.real)
+        psi = self.A[p][3]
         for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
             if self.state[b]:
                 j = self.col[b]
-                xi = self.X[j] - xp
-                y = xi + self.u[j] - up
-                eta = self.u[j] - up  # f32: see _stretch
-                L = self.blen[b]
-                ly = y.norm()
-                s = self._stretch(xi, eta, ly, L)
+                xi = self.xi[b]
+                eta = self.u[j] - up
+                y = xi + eta
+                il = self.ilen[b]
+                s, _ = self._stretch(xi, eta, y, il)
                 w = ti.cast(self.wgt[b], self.real)
-                e_bond = 0.5 * cn * s * s * L
-                use = True
-                if ti.static(fail and self.model == "bond_based"):
-                    crit = e_bond > self.w_c
-                    if ti.static(self.tension_only):
-                        crit = crit and s > 0
-                    if crit and self.breakable[p] and self.breakable[j]:
-                        self.state[b] = ti.u8(0)
-                        e_diss += 0.25 * cn * L * s * s * w
-                        use = False
-                if use:
-                    e = y / ly
-                    fb = cn * s * e
-                    if ti.static(self.model != "bond_based"):
-                        g_pj, g_jp, q_p, q_j = self._bond_terms(p, b, j, xi, y)
-                        fb += kt * (g_pj + g_jp) / ly * ti.Vector([-e[1], e[0]])
-                        e_bond += 0.25 * kt * (q_p + q_j)
-                    f += w * fb
-                    e_str += 0.25 * cn * L * s * s * w
-                    if ti.static(fail and self.model == "algorithm1"):
-                        if e_bond > self.w_c and self.breakable[p] and self.breakable[j]:
-                            self.state[b] = ti.u8(0)
+                e += 0.25 * self.c_n * s * s * w / il
+                if ti.static(self.model == "cbpd"):
+                    d = _wrap1(_angle(self._bond_cross(xi, eta, y), xi.dot(y)) - psi)
+                    s0 += w
+                    s1 += w * d
+                    s2 += w * d * d
+                elif ti.static(self.model == "algorithm1"):
+                    s2 += w * self.q_alg[b]
         if ti.static(self.model == "cbpd"):
-            a = self.A[p]
-            e_str += 0.5 * kt * (a[0] * a[2] - a[1] * a[1])
+            e += 0.5 * self.k_t * (s0 * s2 - s1 * s1)
         elif ti.static(self.model == "algorithm1"):
-            a2 = ti.cast(0.0, self.real)
-            for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
-                a2 += ti.cast(self.wgt[b], self.real) * self.q_alg[b] * ti.cast(self.state[b], self.real)
-            e_str += 0.25 * kt * a2
-        return f, e_str, e_diss
+            e += 0.25 * self.k_t * s2
+        return e
+
+    @ti.kernel
+    def _strain_energy(self):
+        for p in range(self.n):
+            self.W[p] = self._strain_density(p)
 
     @ti.kernel
     def _forces_only(self):
         """Accelerations of the current state, no failure (initial state, tests)."""
         for p in range(self.n):
-            f, e_str, _ = self._internal(p, False)
-            self.W[p] = e_str
+            f, _ = self._internal(p, False, self.u)
             if ti.static(self.model == "cbpd"):
                 self.Sp[p] = self.A[p]
-            self.bext[p] = self._body_force(p, 0.0)
+            self.bext[p] = self._body_force(p, 0.0, self.u)
             self.acc[p] = (f + self.bext[p]) / self.rho
 
     @ti.kernel
-    def _forces_kick(self, dt: ti.f64, t_new: ti.f64, fail: ti.i32):
-        """Internal forces, bond failure, external loads at t + dt, second half kick."""
+    def _forces_kick(self, dt: ti.f64, t_new: ti.f64, fail: ti.template(), drift: ti.i32, t_next: ti.f64,
+                     src: ti.template(), dst: ti.template()):
+        """Internal forces of the displacement ``src``, bond failure, external loads at
+        t + dt, second half kick; with ``drift``, at once the first half of the next
+        step (``_kd`` at t_next = t + 3 dt / 2) into ``dst`` (another buffer: the
+        neighbours' displacements are read from src)."""
         for p in range(self.n):
             f = ti.Vector([0.0, 0.0], self.real)
-            e_str = ti.cast(0.0, self.real)
             e_diss = ti.cast(0.0, self.real)
-            if fail:
-                f, e_str, e_diss = self._internal(p, True)
-            else:
-                f, e_str, e_diss = self._internal(p, False)
-            self.W[p] = e_str
+            f, e_diss = self._internal(p, fail, src)
             self.diss[p] += self.vol[p] * e_diss
             if ti.static(self.model == "cbpd"):
                 self.Sp[p] = self.A[p]
-            b_new = self._body_force(p, t_new)
+            b_new = self._body_force(p, t_new, src)
             vh = self.v[p]
             # trapezoidal work of the external body force over the drift dt * v_half
             self.work[p] += 0.5 * dt * self.vol[p] * (self.bext[p] + b_new).dot(vh)
@@ -506,6 +690,9 @@ class Solver:
                 self.work[p] += self.rho * self.vol[p] * (vnew - vi).dot(vset)
                 vi = vnew
             self.v[p] = vi
+            if ti.static(self.model != "algorithm1"):
+                if drift:
+                    self._kd(p, vi, a, dt, t_next, src, dst)
 
     @ti.kernel
     def _bond_ratio(self):
@@ -516,15 +703,15 @@ class Solver:
             up = self.u[p]
             for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
                 j = self.col[b]
-                if self.state[b] and self.breakable[p] and self.breakable[j]:
-                    xi = self.X[j] - xp
+                if self.state[b] == 1:
+                    xi = self.xi[b]
                     y = xi + self.u[j] - up
                     eta = self.u[j] - up  # f32: see _stretch
-                    L = xi.norm()
-                    s = self._stretch(xi, eta, y.norm(), L)
-                    e_bond = 0.5 * self.c_n * s * s * L
+                    il = self.ilen[b]
+                    s, _ = self._stretch(xi, eta, y, il)
+                    e_bond = 0.5 * self.c_n * s * s / il
                     if ti.static(self.model != "bond_based"):
-                        _, _, q_p, q_j = self._bond_terms(p, b, j, xi, y)
+                        _, _, q_p, q_j = self._bond_terms(p, b, j, xi, eta, y)
                         e_bond += 0.25 * self.k_t * (q_p + q_j)
                     best = ti.max(best, e_bond / self.w_c)
             self.damage_f[p] = best
@@ -543,7 +730,7 @@ class Solver:
             ok = ti.cast(0.0, self.real)
             for b in range(self.row_ptr[i], self.row_ptr[i + 1]):
                 tot += ti.cast(self.wgt[b], self.real)
-                ok += ti.cast(self.wgt[b], self.real) * ti.cast(self.state[b], self.real)
+                ok += ti.cast(self.wgt[b], self.real) * ti.cast(self.state[b] != 0, self.real)
             self.damage_f[i] = 1.0 - ok / tot if tot > 0 else 1.0
 
     @ti.kernel
@@ -576,9 +763,8 @@ class Solver:
     @ti.kernel
     def _adr_force(self, t: ti.f64):
         for p in range(self.n):
-            f, e_str, _ = self._internal(p, False)
-            self.W[p] = e_str
-            self.fcur[p] = f + self._body_force(p, t)
+            f, _ = self._internal(p, False, self.u)
+            self.fcur[p] = f + self._body_force(p, t, self.u)
 
     @ti.kernel
     def _adr_damping(self, dt: ti.f64):
@@ -668,19 +854,49 @@ class Solver:
     def geometry_pass(self, fail: bool = False):
         """Bond rotations and sums of the current state (first pass of a step)."""
         if self.model == "cbpd":
-            self._sums(fail, self.dt)
+            self._sums(fail, self.dt, self.u)
         elif self.model == "algorithm1":
             self._alg1_pairs()
 
+    @ti.kernel
+    def _copy(self, src: ti.template(), dst: ti.template()):
+        for i in range(self.n):
+            dst[i] = src[i]
+
     def step(self, n: int = 1, *, fail: bool = True):
-        """Advance ``n`` time steps of size ``dt`` [s] (velocity Verlet)."""
+        """Advance ``n`` time steps of size ``dt`` [s] (velocity Verlet).
+
+        The first half of each step after the first (kick, prescribed velocities,
+        drift) is fused into the force kernel of the step before, which reads the
+        displacements from one buffer and drifts them into the other: a step is one
+        kernel for bond-based PD and two for the O(N) model. (The Algorithm-1
+        reference keeps three.)"""
         dt = self.dt
-        for _ in range(n):
-            self._kick_drift(dt, self.t + 0.5 * dt)
-            self.geometry_pass(fail)
-            self._forces_kick(dt, self.t + dt, int(fail))
+        if self.model == "algorithm1":
+            for _ in range(n):
+                self._kick_drift(dt, self.t + 0.5 * dt)
+                self._alg1_pairs()
+                self._forces_kick(dt, self.t + dt, bool(fail), 0, 0.0, self.u, self.u)
+                self.t += dt
+                self.n_steps += 1
+            return
+        if n < 1:
+            return
+        self._kick_drift(dt, self.t + 0.5 * dt)
+        cur, nxt = self.u, self.u2
+        for k in range(n):
+            if self.model == "cbpd":
+                self._sums(bool(fail), dt, cur)
+            more = k < n - 1
+            # t_next as _kick_drift would compute it after self.t += dt (bitwise the same
+            # whether or not steps are split across calls)
+            self._forces_kick(dt, self.t + dt, bool(fail), int(more), (self.t + dt) + 0.5 * dt, cur, nxt)
             self.t += dt
             self.n_steps += 1
+            if more:
+                cur, nxt = nxt, cur
+        if cur is not self.u:
+            self._copy(cur, self.u)
 
     def compute_forces(self) -> np.ndarray:
         """Force densities [N/m^3] of the current displacement (no failure), (n, 2)."""
@@ -690,6 +906,7 @@ class Solver:
 
     def energies(self) -> dict:
         """Kinetic, strain, external work, dissipated [J]; broken bonds (directed/2)."""
+        self._strain_energy()
         e = self._energies()
         return {"kinetic": float(e[0]), "strain": float(e[1]), "external_work": float(e[2]),
                 "dissipated": float(e[3]), "broken_bonds": int(round(e[4])) // 2}
@@ -708,6 +925,8 @@ class Solver:
         return self.v.to_numpy()
 
     def strain_energy_density(self) -> np.ndarray:
+        """Strain-energy density of the current displacement [J/m^3], (n,)."""
+        self._strain_energy()
         return self.W.to_numpy()
 
     def bond_state(self) -> np.ndarray:
@@ -720,7 +939,7 @@ class Solver:
         self.v.from_numpy(np.ascontiguousarray(v, dtype=self.v.to_numpy().dtype))
 
     # ------------------------------------------------------------------ checkpoints
-    _STATE_FIELDS = ("u", "v", "acc", "A", "Sp", "state", "phi", "W", "work", "diss", "bext", "damage_f",
+    _STATE_FIELDS = ("u", "v", "acc", "A", "Sp", "state", "W", "work", "diss", "bext", "damage_f",
                      "lam", "fcur", "fold")
 
     def get_state(self) -> dict:

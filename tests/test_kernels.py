@@ -119,3 +119,23 @@ def test_nu_03_stays_bounded_for_5000_steps():
         assert abs(e["kinetic"] + e["strain"] - e0) < 0.1 * e0
     assert np.isfinite(s.displacements()).all()
     assert np.abs(s.displacements()).max() < 20 * np.abs(u0).max()
+
+
+@pytest.mark.parametrize("model", ["cbpd", "bond_based"])
+def test_bonds_break_symmetrically(model):
+    """A bond breaks from both ends in the same step: the failure decision is taken
+    from bitwise-identical numbers at each end, also where the vectorised bond loop
+    and its scalar remainder (or the scalar rare-bond pass) evaluate the two ends."""
+    import pathlib
+
+    from cbpd_taichi.schema import load
+    from cbpd_taichi.simulation import Simulation
+
+    sim = Simulation.from_scene(load(pathlib.Path(__file__).parent / "data" / "tiny.yaml"), model=model)
+    rev = sim.spec.family.rev
+    cut = int(sim.spec.cut.sum())
+    for _ in range(12):
+        sim.step(25)
+        st = sim.solver.bond_state()
+        assert np.array_equal(st, st[rev])
+    assert (~st).sum() > cut + 100  # the crack grew
