@@ -351,7 +351,6 @@ class Solver:
             s2 = ti.cast(0.0, self.real)
             fs = ti.Vector([0.0, 0.0], self.real)
             n_rare = 0
-            xi_i = self.X[i]
             ui = src[i]
             sp_i = self.Sp[i]
             psi_i = sp_i[3]
@@ -401,7 +400,6 @@ class Solver:
         o1 = ti.cast(0.0, self.real)
         o2 = ti.cast(0.0, self.real)
         e_diss = ti.cast(0.0, self.real)
-        xi_i = self.X[i]
         ui = src[i]
         sp_i = self.Sp[i]
         psi_i = sp_i[3]
@@ -514,7 +512,6 @@ class Solver:
         bond loops of the O(N) and bond-based models are branch-free (vectorised)."""
         f = ti.Vector([0.0, 0.0], self.real)
         e_diss = ti.cast(0.0, self.real)
-        xp = self.X[p]
         kt = self.k_t
         cn = self.c_n
         if ti.static(self.model == "cbpd"):
@@ -616,7 +613,6 @@ class Solver:
         """Strain-energy density of particle p in the current displacement [J/m^3]
         (its sums recomputed here; Algorithm 1: from the last geometry pass)."""
         e = ti.cast(0.0, self.real)
-        xp = self.X[p]
         up = self.u[p]
         s0 = ti.cast(0.0, self.real)
         s1 = ti.cast(0.0, self.real)
@@ -699,7 +695,6 @@ class Solver:
         """Largest bond energy / w_c over the intact breakable bonds of each particle."""
         for p in range(self.n):
             best = ti.cast(0.0, self.real)
-            xp = self.X[p]
             up = self.u[p]
             for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
                 j = self.col[b]
