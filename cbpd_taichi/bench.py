@@ -36,12 +36,19 @@ ALL_PRECISIONS = ("f64", "f32")
 NAMES = {"cbpd": "conjugated bond, O(N)", "bond_based": "standard bond-based", "algorithm1": "Algorithm 1 (paper)"}
 
 
-def beam_scene(nx: int = 228, ny: int = 76, m: float = 3.0, dx: float = 1e-3) -> dict:
+# The issue's yardstick on this 2-core machine: a numba code (bond-based PD, full step)
+# takes 1.36 ms and an OpenCL code on the CPU 4.9 ms on the 228 x 76, delta = 3 dx
+# lattice with 474,276 directed bonds: the "le" family (|xi| <= delta, no partial cells).
+REFERENCE_MS = {"numba bond-based": 1.36, "OpenCL bond-based (CPU)": 4.9}
+REFERENCE_BONDS = 474_276
+
+
+def beam_scene(nx: int = 228, ny: int = 76, m: float = 3.0, dx: float = 1e-3, family: str = "partial_area") -> dict:
     return {
         "name": "bench",
         "geometry": {"shapes": [{"type": "rectangle", "x": [0, nx * dx], "y": [0, ny * dx]}]},
         "lattice": {"type": "square", "dx": dx},
-        "horizon": {"m": m},
+        "horizon": {"m": m, "family": family},
         "material": {"E": 31.37e9, "nu": 0.2, "rho": 2400.0, "K_Ic": 0.8e6, "plane": "strain",
                      "thickness": dx},
     }
@@ -214,7 +221,8 @@ def time_model(spec, model: str, n_steps: int | None = None, repeats: int = 3, t
     ti.sync()
     construct_s = time.perf_counter() - t0
     rng = np.random.default_rng(0)
-    s.set_displacement(1e-7 * rng.standard_normal((spec.n, 2)))
+    # a random field small enough that no bond breaks in the timed steps (checked)
+    s.set_displacement(2e-8 * spec.dx / 1e-3 * rng.standard_normal((spec.n, 2)))
     t1 = time.perf_counter()
     s.step(1)
     ti.sync()
@@ -233,15 +241,20 @@ def time_model(spec, model: str, n_steps: int | None = None, repeats: int = 3, t
         ti.sync()
         best = min(best, (time.perf_counter() - t0) / n_steps)
     fb = field_bytes(s)
+    e = s.energies()
+    # a timing is only of the intact lattice: the perturbation must break no bond
     out = {"ms_per_step": 1e3 * best, "compile_s": compile_s, "construct_s": construct_s,
            "first_step_s": first_step_s, "steps": n_steps, "repeats": repeats,
-           "field_bytes": sum(fb.values()), "finite": bool(np.isfinite(s.energies()["strain"]))}
+           "field_bytes": sum(fb.values()), "finite": bool(np.isfinite(e["strain"])),
+           "broken_bonds": e["broken_bonds"]}
     del s
     return out
 
 
-def run(nx=228, ny=76, m=3.0, steps=200, with_algorithm1=True) -> dict:
-    """The notched-beam lattice, the three kernels in the current runtime (plain ``bench``)."""
+def run(nx=228, ny=76, m=3.0, steps=200, with_algorithm1=True, reference=True) -> dict:
+    """The notched-beam lattice, the three kernels in the current runtime (plain
+    ``bench``); with ``reference``, also the O(N) and bond-based kernels on the
+    lattice of the issue's numba and OpenCL figures (``reference_lattice``)."""
     from .model import build_specimen
 
     spec = build_specimen(beam_scene(nx, ny, m))
@@ -260,6 +273,14 @@ def run(nx=228, ny=76, m=3.0, steps=200, with_algorithm1=True) -> dict:
     out["bytes_per_particle"] = mem
     out["ratio_cbpd_over_bond_based"] = ms["cbpd"] / ms["bond_based"]
     out["speedup_over_algorithm1"] = ms["algorithm1"] / ms["cbpd"] if ms["algorithm1"] else None
+    if reference:
+        ref = build_specimen(beam_scene(nx, ny, m, family="le"))
+        rms = {model: time_model(ref, model, steps)["ms_per_step"] for model in ("cbpd", "bond_based")}
+        out["reference_lattice"] = {
+            "family": "le", "n_particles": ref.n, "n_bonds": ref.family.n_bonds, "ms_per_step": rms,
+            "reference_ms": dict(REFERENCE_MS),
+            "ratio_cbpd_over_bond_based": rms["cbpd"] / rms["bond_based"],
+            "ratio_over_numba": {k: v / REFERENCE_MS["numba bond-based"] for k, v in rms.items()}}
     return out
 
 
@@ -267,9 +288,7 @@ def algorithm1_skip(n: int, m: float) -> str | None:
     """Why the O(family^2) Algorithm-1 reference is not timed on a case (None: it is)."""
     if n > 50_000:
         return ("skipped for the 100k and 1M lattices: O(family^2) pair loop with two acos per pair "
-                "(~3 s per step at 100k, m = 3, on a 2-core CPU)")
-    if m > 3:
-        return "skipped for m = 6: ~13x the pairs per particle of m = 3 (estimated ~2 s per step at 10k)"
+                "(~2 s per step at 100k, m = 3, on a 2-core CPU)")
     return None
 
 
@@ -305,7 +324,7 @@ def run_case(size: str, m: float, precisions=ALL_PRECISIONS, arch: str = "cpu", 
             fresh_runtime(arch, prec)
             r["arch"] = arch_name()
             t = time_model(spec, model, None, repeats=repeats, target_s=target_s,
-                           max_steps=20 if model == "algorithm1" else 200)
+                           max_steps=(20 if m <= 3 else 2) if model == "algorithm1" else 200)
             ms[model], comp[model], steps[model] = t["ms_per_step"], t["compile_s"], t["steps"]
             mem[model] = t["field_bytes"] / n
             # the JIT of the three step kernels: first step less a warm step
@@ -313,6 +332,8 @@ def run_case(size: str, m: float, precisions=ALL_PRECISIONS, arch: str = "cpu", 
                           "step_kernels_jit_s": max(0.0, t["first_step_s"] - 1e-3 * t["ms_per_step"])}
             if not t["finite"]:
                 notes[model] = "non-finite energy after the timed steps"
+            elif t["broken_bonds"]:
+                notes[model] = f"{t['broken_bonds']} bonds broke during the timed steps"
             gc.collect()
         c = ms["cbpd"]
         r.update(
@@ -354,6 +375,15 @@ def format_table(r: dict) -> str:
         lines.append(f"{NAMES[k]:<28}{ms[k]:>10.3f}{ms[k] / ms['bond_based']:>15.2f}x")
     if r.get("speedup_over_algorithm1"):
         lines.append(f"O(N) kernel is {r['speedup_over_algorithm1']:.1f}x faster than Algorithm 1")
+    ref = r.get("reference_lattice")
+    if ref:
+        rms = ref["ms_per_step"]
+        lines.append(f"reference lattice ({ref['family']} family): {ref['n_particles']} particles, "
+                     f"{ref['n_bonds']} directed bonds")
+        lines.append(f"{'kernel':<28}{'ms/step':>10}{'vs numba 1.36 ms':>18}")
+        for k in ("bond_based", "cbpd"):
+            lines.append(f"{NAMES[k]:<28}{rms[k]:>10.3f}{ref['ratio_over_numba'][k]:>17.2f}x")
+        lines.append(f"O(N) / bond-based on this lattice: {ref['ratio_cbpd_over_bond_based']:.2f}x")
     return "\n".join(lines)
 
 

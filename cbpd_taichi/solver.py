@@ -29,9 +29,49 @@ import taichi as ti
 from .model import TIME_FUNCTIONS, Specimen
 
 PI = math.pi
-# series of atan: t (1 - z/3 + z^2/5 - ...), z = t^2, as literal constants (a division
-# inside a kernel is not folded and would cost more than the whole series)
+# atan of Cephes (S. L. Moshier, atan.c): |t| reduced to [0, 0.66] by t -> (t - 1)/(t + 1)
+# or -1/t, then a (4, 5) rational function; peak relative error 2.2e-16 in double
+_ATP = (-8.750608600031904122785e-1, -1.615753718733365076637e1, -7.500855792314704667340e1,
+        -1.228866684490136173410e2, -6.485021904942025371773e1)
+_ATQ = (2.485846490142306297962e1, 1.650270098316988542046e2, 4.328810604912902668951e2,
+        4.853903996359136964868e2, 1.945506571482613964425e2)
+_T3P8 = 2.41421356237309504880  # tan(3 pi / 8)
+_MOREBITS = 6.123233995736765886130e-17  # pi/2 - PIO2 in double
+
+
+@ti.func
+def _angle(cr, dt):
+    """atan2(cr, dt) in (-pi, pi] without branches or library calls, so that the bond
+    loops vectorise (two divisions, nine multiply-adds). (0, 0) gives 0."""
+    ax = ti.abs(dt)
+    ay = ti.abs(cr)
+    big = ay > _T3P8 * ax
+    mid = (ay > 0.66 * ax) & (big == 0)
+    num = ti.select(big, -ax, ti.select(mid, ay - ax, ay))
+    den = ti.select(big, ay, ti.select(mid, ay + ax, ax))
+    x = num / ti.select(den == 0, 1.0, den)
+    z = x * x
+    p = (((_ATP[0] * z + _ATP[1]) * z + _ATP[2]) * z + _ATP[3]) * z + _ATP[4]
+    q = ((((z + _ATQ[0]) * z + _ATQ[1]) * z + _ATQ[2]) * z + _ATQ[3]) * z + _ATQ[4]
+    r = ti.select(big, 0.5 * PI, ti.select(mid, 0.25 * PI, 0.0)) + (
+        (x * (z * p / q) + x) + ti.select(big, _MOREBITS, ti.select(mid, 0.5 * _MOREBITS, 0.0)))
+    r = ti.select(dt < 0, PI - r, r)
+    return ti.select(cr < 0, -r, r)
+
+
 _A3, _A5, _A7, _A9, _A11, _A13, _A15 = (1.0 / 3, 1.0 / 5, 1.0 / 7, 1.0 / 9, 1.0 / 11, 1.0 / 13, 1.0 / 15)
+
+
+@ti.func
+def _angle_small(cr, dt):
+    """(atan2(cr, dt), ok): the series of atan t, t = cr / dt, to t^15, exact to rounding
+    (truncation below t^17 / 17 < 1e-18) where ok: dt > 0 and |t| < 0.1, which holds for
+    the bonds of a particle that has not rotated more than about 5 degrees. One
+    division and eight multiply-adds, against two and nine for ``_angle``."""
+    t = cr / dt
+    z = t * t
+    a = t * (((((((-_A15 * z + _A13) * z - _A11) * z + _A9) * z - _A7) * z + _A5) * z - _A3) * z + 1.0)
+    return a, (dt > 0) & (ti.abs(cr) < 0.1 * dt)
 
 
 @ti.func
@@ -46,48 +86,10 @@ def _cross(a, b):
 
 
 @ti.func
-def _atan_series(t):
-    """atan t for |t| < 0.1: the series to t^15 (truncation < t^17/17 < 1e-18)."""
-    z = t * t
-    return t * (((((((-_A15 * z + _A13) * z - _A11) * z + _A9) * z - _A7) * z + _A5) * z - _A3) * z + 1.0)
-
-
-@ti.func
-def _angle_fast(cr, dt):
-    """(atan2(cr, dt), ok) without branches, so that bond loops vectorise: bond
-    rotations are small, and for |cr / dt| < 0.1 with dt > 0 (ok) the series is exact to
-    rounding; other bonds (ok = 0) are left to a scalar pass with the library atan2."""
-    ok = (dt > 0) & (ti.abs(cr) < 0.1 * dt)
-    return _atan_series(cr / dt), ok
-
-
-@ti.func
-def _angle(cr, dt):
-    """atan2(cr, dt): the series of ``_angle_fast`` where it holds, else the library
-    atan2 (several times slower)."""
-    a = cr * 0.0
-    if dt > 0 and ti.abs(cr) < 0.1 * dt:
-        a = _atan_series(cr / dt)
-    else:
-        a = ti.atan2(cr, dt)
-    return a
-
-
-@ti.func
-def _wrap1s(a):
-    """``_wrap1`` as selects (no branches)."""
-    return a - ti.select(a > PI, 2.0 * PI, 0.0) + ti.select(a <= -PI, 2.0 * PI, 0.0)
-
-
-@ti.func
 def _wrap1(a):
-    """Wrap an angle known to lie in (-3 pi, 3 pi) to (-pi, pi] without rounding."""
-    r = a
-    if r > PI:
-        r -= 2.0 * PI
-    elif r <= -PI:
-        r += 2.0 * PI
-    return r
+    """Wrap an angle known to lie in (-3 pi, 3 pi) to (-pi, pi] without rounding (selects,
+    no branches)."""
+    return a - ti.select(a > PI, 2.0 * PI, 0.0) + ti.select(a <= -PI, 2.0 * PI, 0.0)
 
 
 @ti.data_oriented
@@ -343,53 +345,73 @@ class Solver:
         this step already lack the broken bonds.
 
         The bond loop is a branch-free reduction with no stores, which the compiler
-        vectorises. A particle with a bond that breaks, or whose rotation is too large
-        for the series of ``_angle_fast``, is redone by the scalar ``_sums_rare``."""
+        vectorises. A particle with a bond that breaks is redone by the scalar
+        ``_sums_rare``, which also books the dissipated energy."""
         for i in range(self.n):
-            s0 = ti.cast(0.0, self.real)
-            s1 = ti.cast(0.0, self.real)
-            s2 = ti.cast(0.0, self.real)
-            fs = ti.Vector([0.0, 0.0], self.real)
-            n_rare = 0
-            ui = src[i]
-            sp_i = self.Sp[i]
-            psi_i = sp_i[3]
-            for b in range(self.row_ptr[i], self.row_ptr[i + 1]):
-                st = self.state[b]
-                j = self.col[b]
-                xi = self.xi[b]
-                eta = src[j] - ui  # f32: see _stretch
-                y = xi + eta
-                il = self.ilen[b]
-                s, sl = self._stretch(xi, eta, y, il)
-                # the bond's rotation: bitwise the same seen from either end (cross and
-                # dot products are unchanged when both vectors flip); then relative to
-                # each end's psi
-                r, ok = _angle_fast(self._bond_cross(xi, eta, y), xi.dot(y))
-                d = _wrap1s(r - psi_i)
-                keep = (st != 0) & ok
-                n_rare += ti.cast((st != 0) & (ok == 0), ti.i32)
-                if ti.static(fail):
-                    sp_j = self.Sp[j]
-                    brk = keep & (st == 1) & self._bond_fail(s, il, d, _wrap1s(r - sp_j[3]), sp_i, sp_j)
-                    keep = keep & (brk == 0)
-                    n_rare += ti.cast(brk, ti.i32)
-                w = ti.cast(self.wgt[b], self.real)
-                s0 += ti.select(keep, w, 0.0)
-                s1 += ti.select(keep, w * d, 0.0)
-                s2 += ti.select(keep, w * d * d, 0.0)
-                fs += ti.select(keep, w * sl, 0.0) * y
+            s0, s1, s2, fs, n_rare, n_big = self._sums_loop(i, fail, src, True)
+            small = 1
+            if n_big > 0:  # a bond rotated beyond the series: the loop with the full atan2
+                small = 0
+                s0, s1, s2, fs, n_rare, n_big = self._sums_loop(i, fail, src, False)
             if n_rare > 0:
-                s0, s1, s2, fs = self._sums_rare(i, fail, dt, src)
-            self.A[i] = ti.Vector([s0, s1, s2, psi_i])
+                s0, s1, s2, fs = self._sums_rare(i, fail, dt, src, small)
+            self.A[i] = ti.Vector([s0, s1, s2, self.Sp[i][3]])
             self.fs[i] = self.c_n * fs
 
     @ti.func
-    def _sums_rare(self, i, fail: ti.template(), dt, src: ti.template()):
-        """``_sums`` of particle i in scalar code: exact atan2 for large rotations, and
-        the failure of bonds, whose energy is booked as dissipated: the mean of what
-        they held at the start and at the end of the step (the force of the first half
-        step still came from them), which keeps the energy balance second order in dt."""
+    def _sums_loop(self, i, fail: ti.template(), src: ti.template(), small: ti.template()):
+        """The vectorised bond loop of ``_sums`` for particle i: (S0, S1, S2, stretch
+        force / c_n, bonds that break, bonds the series cannot take (``small``))."""
+        s0 = ti.cast(0.0, self.real)
+        s1 = ti.cast(0.0, self.real)
+        s2 = ti.cast(0.0, self.real)
+        fs = ti.Vector([0.0, 0.0], self.real)
+        n_rare = 0
+        n_big = 0
+        ui = src[i]
+        sp_i = self.Sp[i]
+        psi_i = sp_i[3]
+        for b in range(self.row_ptr[i], self.row_ptr[i + 1]):
+            st = self.state[b]
+            j = self.col[b]
+            xi = self.xi[b]
+            eta = src[j] - ui  # f32: see _stretch
+            y = xi + eta
+            il = self.ilen[b]
+            s, sl = self._stretch(xi, eta, y, il)
+            # the bond's rotation: bitwise the same seen from either end (cross and
+            # dot products are unchanged when both vectors flip); then relative to
+            # each end's psi
+            cr = self._bond_cross(xi, eta, y)
+            dd = xi.dot(y)
+            r = cr * 0.0
+            keep = st != 0
+            if ti.static(small):
+                ok = 0
+                r, ok = _angle_small(cr, dd)
+                n_big += ti.cast(keep & (ok == 0), ti.i32)
+            else:
+                r = _angle(cr, dd)
+            d = _wrap1(r - psi_i)
+            if ti.static(fail):
+                sp_j = self.Sp[j]
+                brk = keep & (st == 1) & self._bond_fail(s, il, d, _wrap1(r - sp_j[3]), sp_i, sp_j)
+                keep = keep & (brk == 0)
+                n_rare += ti.cast(brk, ti.i32)
+            w = ti.cast(self.wgt[b], self.real)
+            s0 += ti.select(keep, w, 0.0)
+            s1 += ti.select(keep, w * d, 0.0)
+            s2 += ti.select(keep, w * d * d, 0.0)
+            fs += ti.select(keep, w * sl, 0.0) * y
+        return s0, s1, s2, fs, n_rare, n_big
+
+    @ti.func
+    def _sums_rare(self, i, fail: ti.template(), dt, src: ti.template(), small):
+        """``_sums`` of particle i in scalar code, with the failure of bonds, whose energy
+        is booked as dissipated: the mean of what they held at the start and at the end
+        of the step (the force of the first half step still came from them), which keeps
+        the energy balance second order in dt. The same numbers as ``_sums``, so the same
+        decisions."""
         s0 = ti.cast(0.0, self.real)
         s1 = ti.cast(0.0, self.real)
         s2 = ti.cast(0.0, self.real)
@@ -412,7 +434,11 @@ class Solver:
                 y = xi + eta
                 il = self.ilen[b]
                 s, sl = self._stretch(xi, eta, y, il)
-                r = _angle(self._bond_cross(xi, eta, y), xi.dot(y))
+                cr = self._bond_cross(xi, eta, y)
+                dd = xi.dot(y)
+                r = _angle(cr, dd)
+                if small:  # the rotation of the vector loop, bit for bit
+                    r, _ = _angle_small(cr, dd)
                 d = _wrap1(r - psi_i)
                 w = ti.cast(self.wgt[b], self.real)
                 broke = False
@@ -515,42 +541,10 @@ class Solver:
         kt = self.k_t
         cn = self.c_n
         if ti.static(self.model == "cbpd"):
-            ap = self.A[p]
-            up = src[p]
-            n_rare = 0
-            for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
-                st = self.state[b]
-                j = self.col[b]
-                xi = self.xi[b]
-                eta = src[j] - up
-                y = xi + eta
-                # the rotation of _sums, recomputed (a stored one would be a store in
-                # the loop, which stops its vectorisation)
-                r, ok = _angle_fast(self._bond_cross(xi, eta, y), xi.dot(y))
-                n_rare += ti.cast((st != 0) & (ok == 0), ti.i32)
-                aj = self.A[j]
-                d_p = _wrap1s(r - ap[3])
-                d_j = _wrap1s(r - aj[3])  # the same rotation in j's frame
-                g = (ap[0] * d_p - ap[1]) + (aj[0] * d_j - aj[1])  # g_pj + g_jp
-                # k_t (g_pj + g_jp) e_perp / |y|, e_perp = (-y1, y0) / |y|
-                c = ti.select((st != 0) & ok, ti.cast(self.wgt[b], self.real) * g / y.dot(y), 0.0)
-                f += c * ti.Vector([-y[1], y[0]])
-            if n_rare > 0:
-                for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
-                    if self.state[b] != 0:
-                        j = self.col[b]
-                        xi = self.xi[b]
-                        eta = src[j] - up
-                        y = xi + eta
-                        cr = self._bond_cross(xi, eta, y)
-                        dd = xi.dot(y)
-                        _, ok = _angle_fast(cr, dd)
-                        if not ok:
-                            r = _angle(cr, dd)
-                            aj = self.A[j]
-                            g = (ap[0] * _wrap1(r - ap[3]) - ap[1]) + (aj[0] * _wrap1(r - aj[3]) - aj[1])
-                            f += (ti.cast(self.wgt[b], self.real) * g / y.dot(y)) * ti.Vector([-y[1], y[0]])
-            f = self.fs[p] + kt * f
+            fr, n_big = self._pair_force(p, src, True)
+            if n_big > 0:
+                fr, n_big = self._pair_force(p, src, False)
+            f = self.fs[p] + kt * fr
         elif ti.static(self.model == "bond_based"):
             up = src[p]
             n_brk = 0
@@ -609,34 +603,59 @@ class Solver:
         return f, e_diss
 
     @ti.func
+    def _pair_force(self, p, src: ti.template(), small: ti.template()):
+        """Bond-pair force density of p / k_t from the sums of ``_sums`` (a vectorised
+        loop; the rotations recomputed with the same choice of atan as ``_sums`` made
+        for p: a stored rotation would be a store in the loop, which stops its
+        vectorisation), and how many bonds the series could not take."""
+        f = ti.Vector([0.0, 0.0], self.real)
+        n_big = 0
+        ap = self.A[p]
+        up = src[p]
+        for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
+            st = self.state[b]
+            j = self.col[b]
+            xi = self.xi[b]
+            eta = src[j] - up
+            y = xi + eta
+            cr = self._bond_cross(xi, eta, y)
+            dd = xi.dot(y)
+            r = cr * 0.0
+            if ti.static(small):
+                ok = 0
+                r, ok = _angle_small(cr, dd)
+                n_big += ti.cast((st != 0) & (ok == 0), ti.i32)
+            else:
+                r = _angle(cr, dd)
+            aj = self.A[j]
+            d_p = _wrap1(r - ap[3])
+            d_j = _wrap1(r - aj[3])  # the same rotation in j's frame
+            g = (ap[0] * d_p - ap[1]) + (aj[0] * d_j - aj[1])  # g_pj + g_jp
+            # k_t (g_pj + g_jp) e_perp / |y|, e_perp = (-y1, y0) / |y|
+            c = ti.select(st != 0, ti.cast(self.wgt[b], self.real) * g / y.dot(y), 0.0)
+            f += c * ti.Vector([-y[1], y[0]])
+        return f, n_big
+
+    @ti.func
     def _strain_density(self, p):
-        """Strain-energy density of particle p in the current displacement [J/m^3]
-        (its sums recomputed here; Algorithm 1: from the last geometry pass)."""
+        """Strain-energy density of particle p in the current displacement [J/m^3]:
+        the stretch part from the bonds (a vectorised loop), the bond-pair part from the
+        sums of the last geometry pass, which ``strain_energy_density`` keeps current."""
         e = ti.cast(0.0, self.real)
         up = self.u[p]
-        s0 = ti.cast(0.0, self.real)
-        s1 = ti.cast(0.0, self.real)
         s2 = ti.cast(0.0, self.real)
-        psi = self.A[p][3]
         for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
-            if self.state[b]:
-                j = self.col[b]
-                xi = self.xi[b]
-                eta = self.u[j] - up
-                y = xi + eta
-                il = self.ilen[b]
-                s, _ = self._stretch(xi, eta, y, il)
-                w = ti.cast(self.wgt[b], self.real)
-                e += 0.25 * self.c_n * s * s * w / il
-                if ti.static(self.model == "cbpd"):
-                    d = _wrap1(_angle(self._bond_cross(xi, eta, y), xi.dot(y)) - psi)
-                    s0 += w
-                    s1 += w * d
-                    s2 += w * d * d
-                elif ti.static(self.model == "algorithm1"):
-                    s2 += w * self.q_alg[b]
+            xi = self.xi[b]
+            eta = self.u[self.col[b]] - up
+            il = self.ilen[b]
+            s, _ = self._stretch(xi, eta, xi + eta, il)
+            w = ti.cast(self.wgt[b], self.real)
+            e += ti.select(self.state[b] != 0, 0.25 * self.c_n * s * s * w / il, 0.0)
+            if ti.static(self.model == "algorithm1"):
+                s2 += ti.select(self.state[b] != 0, w * self.q_alg[b], 0.0)
         if ti.static(self.model == "cbpd"):
-            e += 0.5 * self.k_t * (s0 * s2 - s1 * s1)
+            a = self.A[p]
+            e += 0.5 * self.k_t * (a[0] * a[2] - a[1] * a[1])
         elif ti.static(self.model == "algorithm1"):
             e += 0.25 * self.k_t * s2
         return e
@@ -737,8 +756,11 @@ class Solver:
             out[1] += ti.cast(self.vol[i] * self.W[i], ti.f64)
             out[2] += self.work[i]
             out[3] += self.diss[i]
-        for b in range(self.n_bonds):
-            out[4] += ti.cast(self.state[b] == 0, ti.f64)
+        for i in range(self.n):  # broken directed bonds, one reduction per particle
+            nb = 0
+            for b in range(self.row_ptr[i], self.row_ptr[i + 1]):
+                nb += ti.cast(self.state[b] == 0, ti.i32)
+            out[4] += ti.cast(nb, ti.f64)
         return out
 
     # ------------------------------------------------------------------ ADR
@@ -836,6 +858,7 @@ class Solver:
             self._adr_first = False
             self.t += dt
             self.n_steps += 1
+        self._sums_current = False  # the ADR update moved u after its force pass
 
     def residual(self) -> dict:
         """Force residual of the current state: norms over free and constrained DOFs."""
@@ -848,6 +871,7 @@ class Solver:
     # ------------------------------------------------------------------ public
     def geometry_pass(self, fail: bool = False):
         """Bond rotations and sums of the current state (first pass of a step)."""
+        self._sums_current = True
         if self.model == "cbpd":
             self._sums(fail, self.dt, self.u)
         elif self.model == "algorithm1":
@@ -874,6 +898,7 @@ class Solver:
                 self._forces_kick(dt, self.t + dt, bool(fail), 0, 0.0, self.u, self.u)
                 self.t += dt
                 self.n_steps += 1
+            self._sums_current = getattr(self, "_sums_current", False) or n > 0
             return
         if n < 1:
             return
@@ -892,6 +917,7 @@ class Solver:
                 cur, nxt = nxt, cur
         if cur is not self.u:
             self._copy(cur, self.u)
+        self._sums_current = True
 
     def compute_forces(self) -> np.ndarray:
         """Force densities [N/m^3] of the current displacement (no failure), (n, 2)."""
@@ -899,9 +925,14 @@ class Solver:
         self._forces_only()
         return self.acc.to_numpy().astype(np.float64) * self.rho - self.bext.to_numpy()
 
+    def _current_strain_energy(self):
+        if not getattr(self, "_sums_current", False):
+            self.geometry_pass()
+        self._strain_energy()
+
     def energies(self) -> dict:
         """Kinetic, strain, external work, dissipated [J]; broken bonds (directed/2)."""
-        self._strain_energy()
+        self._current_strain_energy()
         e = self._energies()
         return {"kinetic": float(e[0]), "strain": float(e[1]), "external_work": float(e[2]),
                 "dissipated": float(e[3]), "broken_bonds": int(round(e[4])) // 2}
@@ -921,13 +952,14 @@ class Solver:
 
     def strain_energy_density(self) -> np.ndarray:
         """Strain-energy density of the current displacement [J/m^3], (n,)."""
-        self._strain_energy()
+        self._current_strain_energy()
         return self.W.to_numpy()
 
     def bond_state(self) -> np.ndarray:
         return self.state.to_numpy()[: self.n_bonds].astype(bool)
 
     def set_displacement(self, u: np.ndarray):
+        self._sums_current = False
         self.u.from_numpy(np.ascontiguousarray(u, dtype=self.u.to_numpy().dtype))
 
     def set_velocity(self, v: np.ndarray):
@@ -983,6 +1015,7 @@ class Solver:
             arrays[k] = np.ascontiguousarray(a)
         for k, a in arrays.items():
             getattr(self, k).from_numpy(a)
+        self._sums_current = False
         self.t = float(d["t"])
         self.n_steps = int(d["n_steps"])
         self._adr_ready = bool(int(d["adr_ready"]))

@@ -139,3 +139,31 @@ def test_bonds_break_symmetrically(model):
         st = sim.solver.bond_state()
         assert np.array_equal(st, st[rev])
     assert (~st).sum() > cut + 100  # the crack grew
+
+
+def test_branch_free_atan2_matches_the_library():
+    """The vectorisable atan2 of the bond loops: within 2 ulp of numpy's arctan2 in
+    every quadrant, for the small rotations of intact bonds and at the special points."""
+    import taichi as ti
+
+    from cbpd_taichi.solver import _angle
+
+    rng = np.random.default_rng(1)
+    ang = np.concatenate([rng.uniform(-np.pi, np.pi, 4000), rng.uniform(-1e-3, 1e-3, 2000),
+                          np.array([0.0, np.pi / 2, -np.pi / 2, np.pi, np.pi / 4, 3 * np.pi / 8, 0.6])])
+    rad = 10.0 ** rng.uniform(-9, 1, ang.size)
+    ys, xs = rad * np.sin(ang), rad * np.cos(ang)
+    ys[-7:], xs[-7:] = np.sin(ang[-7:]), np.cos(ang[-7:])
+    n = ang.size
+    fy, fx, out = (ti.field(ti.f64, n) for _ in range(3))
+    fy.from_numpy(ys)
+    fx.from_numpy(xs)
+
+    @ti.kernel
+    def run():
+        for i in range(n):
+            out[i] = _angle(fy[i], fx[i])
+
+    run()
+    got, want = out.to_numpy(), np.arctan2(ys, xs)
+    assert np.all(np.abs(got - want) <= 2 * np.spacing(np.abs(want)) + 1e-300)
