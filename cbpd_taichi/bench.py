@@ -10,11 +10,13 @@
   fields of one case are freed before the next. Reported per case: ms/step,
   particle-steps/s, bond updates/s (directed bonds x steps / s), bytes of all the
   solver's Taichi fields per particle (from field shapes and dtypes) and the time of
-  Solver construction + first step (``compile_s``, cold kernel cache).
+  Solver construction + first two steps (``compile_s``, cold kernel cache).
 
 The step counts are small for the big cases (each timed repeat lasts about
-``target_s``; best of ``repeats``), and the Algorithm-1 reference, O(family^2) per
-particle, is only run where it takes a few seconds (see :func:`algorithm1_skip`).
+``target_s``; best of ``repeats``: this VM has bursts of other load, and the
+minimum of short repeats is the figure that repeats), the plain bench interleaves
+the kernels' repeats, and the Algorithm-1 reference, O(family^2) per particle, is
+only run where it takes a few seconds (see :func:`algorithm1_skip`).
 """
 
 from __future__ import annotations
@@ -204,14 +206,9 @@ def square_specimen(nx: int, ny: int, m: float, dx: float = 1e-3):
 
 # --------------------------------------------------------------------------- timing
 
-def time_model(spec, model: str, n_steps: int | None = None, repeats: int = 3, target_s: float = 0.4,
-               max_steps: int = 200) -> dict:
-    """Time ``model`` on ``spec`` in the current Taichi runtime.
-
-    ``compile_s``: Solver construction (allocation, upload) + first step, which JIT
-    compiles every kernel; ``ms_per_step``: best over ``repeats`` of ``n_steps``
-    steps (``None``: as many as take about ``target_s``, 1 to ``max_steps``).
-    """
+def _prepare(spec, model: str):
+    """A Solver of ``model`` on ``spec`` with a small random displacement, its first
+    two steps done (JIT of every step kernel): (solver, construct_s, first_step_s)."""
     import taichi as ti
 
     from .solver import Solver
@@ -224,34 +221,61 @@ def time_model(spec, model: str, n_steps: int | None = None, repeats: int = 3, t
     # a random field small enough that no bond breaks in the timed steps (checked)
     s.set_displacement(2e-8 * spec.dx / 1e-3 * rng.standard_normal((spec.n, 2)))
     t1 = time.perf_counter()
-    s.step(1)
+    s.step(2)  # both displacement buffers' kernel variants, and the copy back
     ti.sync()
-    first_step_s = time.perf_counter() - t1
-    compile_s = time.perf_counter() - t0
-    if n_steps is None:
-        t0 = time.perf_counter()
-        s.step(1)
-        ti.sync()
-        one = time.perf_counter() - t0
-        n_steps = int(min(max_steps, max(1, round(target_s / max(one, 1e-6)))))
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        s.step(n_steps)
-        ti.sync()
-        best = min(best, (time.perf_counter() - t0) / n_steps)
+    return s, construct_s, time.perf_counter() - t1
+
+
+def _timed(s, n_steps: int) -> float:
+    import taichi as ti
+
+    t0 = time.perf_counter()
+    s.step(n_steps)
+    ti.sync()
+    return (time.perf_counter() - t0) / n_steps
+
+
+def _result(s, best: float, construct_s: float, first_step_s: float, n_steps: int, repeats: int) -> dict:
     fb = field_bytes(s)
     e = s.energies()
     # a timing is only of the intact lattice: the perturbation must break no bond
-    out = {"ms_per_step": 1e3 * best, "compile_s": compile_s, "construct_s": construct_s,
-           "first_step_s": first_step_s, "steps": n_steps, "repeats": repeats,
-           "field_bytes": sum(fb.values()), "finite": bool(np.isfinite(e["strain"])),
-           "broken_bonds": e["broken_bonds"]}
+    return {"ms_per_step": 1e3 * best, "compile_s": construct_s + first_step_s, "construct_s": construct_s,
+            "first_step_s": first_step_s, "steps": n_steps, "repeats": repeats,
+            "field_bytes": sum(fb.values()), "finite": bool(np.isfinite(e["strain"])),
+            "broken_bonds": e["broken_bonds"]}
+
+
+def time_model(spec, model: str, n_steps: int | None = None, repeats: int = 7, target_s: float = 0.1,
+               max_steps: int = 200) -> dict:
+    """Time ``model`` on ``spec`` in the current Taichi runtime.
+
+    ``compile_s``: Solver construction (allocation, upload) + first step, which JIT
+    compiles every kernel; ``ms_per_step``: best over ``repeats`` of ``n_steps``
+    steps (``None``: as many as take about ``target_s``, 1 to ``max_steps``). Short
+    repeats and their minimum: this VM's timings have bursts of other load.
+    """
+    s, construct_s, first_step_s = _prepare(spec, model)
+    if n_steps is None:
+        one = _timed(s, 1)
+        n_steps = int(min(max_steps, max(1, round(target_s / max(one, 1e-6)))))
+    best = min(_timed(s, n_steps) for _ in range(repeats))
+    out = _result(s, best, construct_s, first_step_s, n_steps, repeats)
     del s
     return out
 
 
-def run(nx=228, ny=76, m=3.0, steps=200, with_algorithm1=True, reference=True) -> dict:
+def time_interleaved(spec, models, n_steps: int, repeats: int = 9) -> dict:
+    """``time_model`` for several models in one runtime, their repeats interleaved
+    (A, B, A, B, ...), so that a burst of load on the machine hits all of them."""
+    prep = {m: _prepare(spec, m) for m in models}
+    best = {m: float("inf") for m in models}
+    for _ in range(repeats):
+        for m in models:
+            best[m] = min(best[m], _timed(prep[m][0], n_steps))
+    return {m: _result(prep[m][0], best[m], prep[m][1], prep[m][2], n_steps, repeats) for m in models}
+
+
+def run(nx=228, ny=76, m=3.0, steps=25, with_algorithm1=True, reference=True) -> dict:
     """The notched-beam lattice, the three kernels in the current runtime (plain
     ``bench``); with ``reference``, also the O(N) and bond-based kernels on the
     lattice of the issue's numba and OpenCL figures (``reference_lattice``)."""
@@ -261,12 +285,12 @@ def run(nx=228, ny=76, m=3.0, steps=200, with_algorithm1=True, reference=True) -
     out = {"n_particles": spec.n, "n_bonds": spec.family.n_bonds, "m": m, "arch": arch_name(),
            "precision": precision_name()}
     ms, comp, mem = {}, {}, {}
-    for model in ("cbpd", "bond_based", "algorithm1"):
-        if model == "algorithm1" and not with_algorithm1:
-            ms[model] = None
-            continue
-        n = steps if model != "algorithm1" else max(3, steps // 40)
-        r = time_model(spec, model, n)
+    res = time_interleaved(spec, ("cbpd", "bond_based"), steps)
+    if with_algorithm1:
+        res["algorithm1"] = time_model(spec, "algorithm1", 2, repeats=3)
+    else:
+        ms["algorithm1"] = None
+    for model, r in res.items():
         ms[model], comp[model], mem[model] = r["ms_per_step"], r["compile_s"], r["field_bytes"] / spec.n
     out["ms_per_step"] = ms
     out["compile_s"] = comp
@@ -275,7 +299,7 @@ def run(nx=228, ny=76, m=3.0, steps=200, with_algorithm1=True, reference=True) -
     out["speedup_over_algorithm1"] = ms["algorithm1"] / ms["cbpd"] if ms["algorithm1"] else None
     if reference:
         ref = build_specimen(beam_scene(nx, ny, m, family="le"))
-        rms = {model: time_model(ref, model, steps)["ms_per_step"] for model in ("cbpd", "bond_based")}
+        rms = {k: v["ms_per_step"] for k, v in time_interleaved(ref, ("cbpd", "bond_based"), steps).items()}
         out["reference_lattice"] = {
             "family": "le", "n_particles": ref.n, "n_bonds": ref.family.n_bonds, "ms_per_step": rms,
             "reference_ms": dict(REFERENCE_MS),
@@ -292,8 +316,8 @@ def algorithm1_skip(n: int, m: float) -> str | None:
     return None
 
 
-def run_case(size: str, m: float, precisions=ALL_PRECISIONS, arch: str = "cpu", repeats: int = 3,
-             target_s: float = 0.4, spec=None, mem_limit: int | None = None):
+def run_case(size: str, m: float, precisions=ALL_PRECISIONS, arch: str = "cpu", repeats: int = 5,
+             target_s: float = 0.15, spec=None, mem_limit: int | None = None):
     """Yield one result dict per precision for a square lattice of ~ALL_SIZES[size] particles."""
     side = int(round(math.sqrt(ALL_SIZES[size])))
     t0 = time.perf_counter()
@@ -329,7 +353,7 @@ def run_case(size: str, m: float, precisions=ALL_PRECISIONS, arch: str = "cpu", 
             mem[model] = t["field_bytes"] / n
             # the JIT of the three step kernels: first step less a warm step
             jit[model] = {"construct_s": t["construct_s"], "first_step_s": t["first_step_s"],
-                          "step_kernels_jit_s": max(0.0, t["first_step_s"] - 1e-3 * t["ms_per_step"])}
+                          "step_kernels_jit_s": max(0.0, t["first_step_s"] - 2e-3 * t["ms_per_step"])}
             if not t["finite"]:
                 notes[model] = "non-finite energy after the timed steps"
             elif t["broken_bonds"]:
@@ -353,8 +377,8 @@ def run_case(size: str, m: float, precisions=ALL_PRECISIONS, arch: str = "cpu", 
         gc.collect()
 
 
-def run_all(sizes=tuple(ALL_SIZES), ms_=ALL_M, precisions=ALL_PRECISIONS, arch: str = "cpu", repeats: int = 3,
-            target_s: float = 0.4):
+def run_all(sizes=tuple(ALL_SIZES), ms_=ALL_M, precisions=ALL_PRECISIONS, arch: str = "cpu", repeats: int = 5,
+            target_s: float = 0.15):
     """Yield the result of every (size, m, precision) case, smallest first."""
     for size in sizes:
         for m in ms_:

@@ -59,7 +59,7 @@ def _bench(args) -> int:
         ms = tuple(float(v) for v in args.m.split(",")) if args.m else bench.ALL_M
         if not args.json:
             print(f"machine: {bench.machine()}; arch {args.arch}; cold kernel cache (offline_cache=False); "
-                  "best of 3 repeats, ms per full step; compile s = Solver construction + first step (cbpd)")
+                  "best of 5 repeats, ms per full step; compile s = Solver construction + first step (cbpd)")
             print(bench.table_header())
         for r in bench.run_all(sizes, ms, precs, args.arch, target_s=args.target_s):
             print(json.dumps(r) if args.json else bench.table_row(r), flush=True)
@@ -106,6 +106,13 @@ def report_input_error(e, path) -> int:
     return 2
 
 
+def _remove_if_empty(d):
+    try:
+        d.rmdir()
+    except OSError:
+        pass
+
+
 def _scene(args) -> int:
     from . import init, run
     from .material import MaterialError
@@ -121,6 +128,13 @@ def _scene(args) -> int:
         return report_input_error(e, path)
     try:
         init(args.arch, args.precision)
+        from .solver import backend_problem
+
+        problem = backend_problem(spec.material.model)
+        if problem:
+            print(f"error: {problem}", file=sys.stderr)
+            _remove_if_empty(run_dir)
+            return 2
         renderer = None
         if not args.no_render:
             renderer = _make_render_hook(args, scene, spec)
@@ -416,14 +430,15 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
     b.add_argument("--precision", default=None, choices=["f64", "f32"],
                    help="real precision (default f64; with --all: both)")
-    b.add_argument("--steps", type=int, default=200, help="timed steps of the notched-beam case")
+    b.add_argument("--steps", type=int, default=25,
+                   help="timed steps per repeat of the notched-beam case (best of 9 interleaved repeats)")
     b.add_argument("--no-algorithm1", action="store_true", help="skip the slow reference kernel")
     b.add_argument("--all", action="store_true",
                    help="square lattices of ~10k, 100k, 1M particles, m = 3 and 6, f64 and f32 "
                         "(one line per case; a few minutes on a 2-core CPU)")
     b.add_argument("--sizes", default=None, help="with --all: subset of 10k,100k,1M")
     b.add_argument("--m", default=None, help="with --all: subset of the horizons, e.g. 3 or 3,6")
-    b.add_argument("--target-s", type=float, default=0.4,
+    b.add_argument("--target-s", type=float, default=0.15,
                    help="with --all: seconds per timed repeat (sets the step count; at least 1 step)")
     b.add_argument("--json", action="store_true", help="JSON (with --all: one object per line per case)")
     b.set_defaults(func=_bench)

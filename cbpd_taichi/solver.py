@@ -92,6 +92,20 @@ def _wrap1(a):
     return a - ti.select(a > PI, 2.0 * PI, 0.0) + ti.select(a <= -PI, 2.0 * PI, 0.0)
 
 
+def _spirv_arch() -> bool:
+    return str(ti.lang.impl.current_cfg().arch).split(".")[-1] in ("vulkan", "metal", "opengl", "gles")
+
+
+def backend_problem(model: str) -> str | None:
+    """Why ``model`` cannot run on the started Taichi back end and precision (None: it can)."""
+    if model == "cbpd" and _spirv_arch() and ti.lang.impl.get_runtime().default_fp == ti.f64:
+        return ("the O(N) conjugated-bond kernel in f64 on a SPIR-V back end (Vulkan, Metal, OpenGL) gives "
+                "wrong forces with Taichi 1.7 (measured: 7 % off on Mesa's Vulkan, where bond-based PD in f64 "
+                "and the O(N) kernel in f32 agree with the CPU). Fix: --precision f32 on this back end, or "
+                "--arch cuda (or cpu) for f64.")
+    return None
+
+
 @ti.data_oriented
 class Solver:
     """Explicit velocity-Verlet solver for conjugated-bond peridynamics.
@@ -116,6 +130,11 @@ class Solver:
         if self.model not in ("cbpd", "bond_based", "algorithm1"):
             raise ValueError(f"unknown kernel model {self.model!r}")
         self.real = ti.lang.impl.get_runtime().default_fp
+        # SPIR-V back ends lack f64 transcendental functions
+        self._spirv = _spirv_arch()
+        problem = backend_problem(self.model)
+        if problem:
+            raise ValueError(problem)
         self.dt = float(dt)
         self.t = 0.0
         self.n_steps = 0
@@ -258,13 +277,20 @@ class Solver:
 
     @ti.func
     def _fac(self, g, t):
+        """Time function of load group g at time t [s] (1 constant, ramp, exp, linear).
+        exp is taken in the real precision, and in f32 where the back end has no f64
+        exp (SPIR-V: Vulkan, Metal), where f64 runs keep 7 digits of this factor."""
         ty = self.gtype[g]
         p = self.gpar[g]
         f = ti.cast(1.0, self.real)
         if ty == 1:
             f = ti.min(t / p[0], 1.0)
         elif ty == 2:
-            f = ti.exp(-t / p[1])
+            a = ti.cast(-t / p[1], self.real)
+            if ti.static(self._spirv and self.real == ti.f64):
+                f = ti.cast(ti.exp(ti.cast(a, ti.f32)), self.real)
+            else:
+                f = ti.exp(a)
         elif ty == 3:
             f = t / p[0]
         return f

@@ -1,0 +1,52 @@
+"""The solver on a GPU code path without a GPU: Taichi's Vulkan back end (SPIR-V, the
+code GPUs run through Vulkan) on Mesa's software driver, which CI installs. Skipped
+where no Vulkan device exists."""
+
+import json
+import subprocess
+import sys
+from functools import cache
+from pathlib import Path
+
+import pytest
+
+DATA = Path(__file__).parent / "data"
+
+
+def cli(*args):
+    return subprocess.run([sys.executable, "-m", "cbpd_taichi", *map(str, args)], capture_output=True, text=True,
+                          timeout=600)
+
+
+@cache
+def vulkan_works() -> bool:
+    code = "import taichi as ti; ti.init(arch=ti.vulkan, log_level='error'); print(ti.lang.impl.current_cfg().arch)"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    return r.returncode == 0 and "vulkan" in r.stdout
+
+
+needs_vulkan = pytest.mark.skipif("not vulkan_works()", reason="no Vulkan device (apt-get install mesa-vulkan-drivers)")
+
+
+@needs_vulkan
+def test_vulkan_f32_run_matches_the_cpu(tmp_path):
+    """The whole run (O(N) kernel, failure, loads, diagnostics) on Vulkan in f32: the
+    same fracture as on the CPU in f32."""
+    out = {}
+    for arch in ("vulkan", "cpu"):
+        r = cli("scene", DATA / "tiny.yaml", "--arch", arch, "--precision", "f32", "--no-render", "--quiet",
+                "--out", tmp_path / arch)
+        assert r.returncode == 0, r.stderr[-2000:]
+        out[arch] = json.loads((tmp_path / arch / "summary.json").read_text())
+    gpu, cpu = out["vulkan"], out["cpu"]
+    assert gpu["arch"] == "vulkan" and gpu["status"] == "ok"
+    assert gpu["t_crack_init"] == cpu["t_crack_init"]
+    assert abs(gpu["broken_bond_fraction"] - cpu["broken_bond_fraction"]) <= 0.02 * cpu["broken_bond_fraction"]
+
+
+@needs_vulkan
+def test_vulkan_f64_is_refused_before_any_work(tmp_path):
+    r = cli("scene", DATA / "tiny.yaml", "--arch", "vulkan", "--no-render", "--out", tmp_path / "run")
+    assert r.returncode == 2
+    assert "--precision f32" in r.stderr
+    assert not (tmp_path / "run").exists()
