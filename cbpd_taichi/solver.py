@@ -115,10 +115,15 @@ class Solver:
     * ``X`` (n,) vec2 reference positions [m]; ``u`` displacements [m];
       ``v`` velocities [m/s]; ``acc`` accelerations [m/s^2]
     * ``vol`` (n,) volumes [m^3]; ``rho`` density [kg/m^3] (scalar)
-    * ``row_ptr`` (n+1,) i32, ``col`` (n_bonds,) i32, ``wgt`` (n_bonds,) w_ij = beta V_j [m^3],
-      ``rev`` (n_bonds,) i32 reverse bond, ``state`` (n_bonds,) u8 1 = intact
-    * ``S0`` [m^3], ``S1`` [m^3 rad], ``S2`` [m^3 rad^2] (n,) bond-pair sums;
-      ``psi`` (n,) reference rotation of each particle [rad]
+    * ``row_ptr`` (n+1,) i32, ``col`` (n_bonds,) i32, ``wgt`` (n_bonds,) f32 w_ij = beta V_j [m^3],
+      ``xi`` (n_bonds,) vec2 reference bond vectors [m], ``ilen`` 1/|xi| [1/m],
+      ``rev`` (n_bonds,) i32 reverse bond, ``state`` (n_bonds,) u8: 0 broken, 1 intact,
+      3 intact and unbreakable
+    * ``A`` (n,) vec4 (S0 [m^3], S1 [m^3 rad], S2 [m^3 rad^2], psi [rad]): the bond-pair
+      sums of the current step and each particle's reference rotation; ``Sp`` the previous
+      step's, in the current psi frame
+    * ``u2`` (n,) the second displacement buffer of the fused step [m]; ``fs`` (n,) the
+      stretch force density of the first pass [N/m^3]
     * ``W`` (n,) strain-energy density [J/m^3]; ``work`` (n,) external work [J];
       ``diss`` (n,) energy dissipated by broken bonds [J]
     """
