@@ -480,8 +480,9 @@ class Solver:
                 if broke:
                     self.state[b] = ti.u8(0)
                     # the bond at the start of the step: u_old = u - dt v_half
-                    etao = eta - dt * (self.v[j] - self.v[i])
-                    yo = y - dt * (self.v[j] - self.v[i])
+                    dtr = ti.cast(dt, self.real)
+                    etao = eta - dtr * (self.v[j] - self.v[i])
+                    yo = y - dtr * (self.v[j] - self.v[i])
                     so, _ = self._stretch(xi, etao, yo, il)
                     do = _wrap1(_angle(self._bond_cross(xi, etao, yo), xi.dot(yo)) - psi_i)
                     e_diss += 0.125 * self.c_n * (s * s + so * so) * w / il
