@@ -465,34 +465,33 @@ def fem_check(run_dir, *, h=0.001, order=2, n_profile=201) -> dict:
             "adr_steps": int(scene["time"].get("adr_steps", 0))}
 
 
+def _fem_profile_axis(ax, prof: dict, pd: dict, along: str, across: str, comp: int):
+    """One axis of ``fig_fem``: FEM u_x, u_y along the line through the hole's centre
+    (coordinate ``along``), FEM component ``comp`` and PD u_x, u_y on the nearest PD
+    row or column (at coordinate ``across``) [um against mm]."""
+    line = "row" if along == "x" else "column"
+    ax.plot(prof[along] * 1e3, prof["ux"] * 1e6, "C0-", lw=1.2, label="FEM u_x on the axis")
+    ax.plot(prof[along] * 1e3, prof["uy"] * 1e6, "C1-", lw=1.2, label="FEM u_y on the axis")
+    if len(pd[along]):
+        name = "xy"[comp]
+        ax.plot(pd[along] * 1e3, pd["fem"][:, comp] * 1e6, f"C{comp}:", lw=1.0,
+                label=f"FEM u_{name} at {across} = {pd[across] * 1e3:.2f} mm")
+        ax.plot(pd[along] * 1e3, pd["ux"] * 1e6, "C0o", ms=2.5,
+                label=f"PD u_x, {line} {across} = {pd[across] * 1e3:.2f} mm")
+        ax.plot(pd[along] * 1e3, pd["uy"] * 1e6, "C1s", ms=2.5, label=f"PD u_y, same {line}")
+    ax.set_xlabel(f"{along} [mm]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+
+
 def fig_fem(fem: dict, path: Path):
     plt = _plt()
     fig, axs = plt.subplots(1, 2, figsize=(11, 4.2))
-    ph, pv = fem["profiles"]["horizontal"], fem["profiles"]["vertical"]
-    r, c = fem["pd_row"], fem["pd_col"]
-    ax = axs[0]
-    ax.plot(ph["x"] * 1e3, ph["ux"] * 1e6, "C0-", lw=1.2, label="FEM u_x on the axis")
-    ax.plot(ph["x"] * 1e3, ph["uy"] * 1e6, "C1-", lw=1.2, label="FEM u_y on the axis")
-    if len(r["x"]):
-        ax.plot(r["x"] * 1e3, r["fem"][:, 1] * 1e6, "C1:", lw=1.0, label=f"FEM u_y at y = {r['y'] * 1e3:.2f} mm")
-        ax.plot(r["x"] * 1e3, r["ux"] * 1e6, "C0o", ms=2.5, label=f"PD u_x, row y = {r['y'] * 1e3:.2f} mm")
-        ax.plot(r["x"] * 1e3, r["uy"] * 1e6, "C1s", ms=2.5, label="PD u_y, same row")
-    ax.set_xlabel("x [mm]")
-    ax.set_ylabel("displacement [um]")
-    ax.set_title(f"horizontal axis y = {fem['center'][1] * 1e3:.1f} mm")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    ax = axs[1]
-    ax.plot(pv["y"] * 1e3, pv["ux"] * 1e6, "C0-", lw=1.2, label="FEM u_x on the axis")
-    ax.plot(pv["y"] * 1e3, pv["uy"] * 1e6, "C1-", lw=1.2, label="FEM u_y on the axis")
-    if len(c["y"]):
-        ax.plot(c["y"] * 1e3, c["fem"][:, 0] * 1e6, "C0:", lw=1.0, label=f"FEM u_x at x = {c['x'] * 1e3:.2f} mm")
-        ax.plot(c["y"] * 1e3, c["ux"] * 1e6, "C0o", ms=2.5, label=f"PD u_x, column x = {c['x'] * 1e3:.2f} mm")
-        ax.plot(c["y"] * 1e3, c["uy"] * 1e6, "C1s", ms=2.5, label="PD u_y, same column")
-    ax.set_xlabel("y [mm]")
-    ax.set_title(f"vertical axis x = {fem['center'][0] * 1e3:.1f} mm")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    _fem_profile_axis(axs[0], fem["profiles"]["horizontal"], fem["pd_row"], "x", "y", 1)
+    axs[0].set_ylabel("displacement [um]")
+    axs[0].set_title(f"horizontal axis y = {fem['center'][1] * 1e3:.1f} mm")
+    _fem_profile_axis(axs[1], fem["profiles"]["vertical"], fem["pd_col"], "y", "x", 0)
+    axs[1].set_title(f"vertical axis x = {fem['center'][0] * 1e3:.1f} mm")
     e = fem["relative_l2"]
     fig.suptitle(f"Plate with a hole: PD (ADR) vs FEM (P{fem['fem_order']}); relative L2 away from the loaded "
                  f"edges u_x {e['ux']:.2%}, u_y {e['uy']:.2%}")

@@ -184,6 +184,10 @@ class Solver:
         self.u2 = ti.Vector.field(2, r, n if self.model != "algorithm1" else 1)
         self.work = ti.field(ti.f64, n)
         self.diss = ti.field(ti.f64, n)
+        # per particle, 1 = may break: the kernels read the bond state codes instead, but
+        # removing this field (or padding ``state``) makes the Vulkan f32 run diverge, a
+        # field-layout effect of Taichi 1.7's SPIR-V back end (likely also behind the f64
+        # problem of ``backend_problem``); it stays until that is understood
         self.breakable = ti.field(ti.u8, n)
         self.damage_f = ti.field(r, n)
         # boundary conditions (see Specimen)
