@@ -275,6 +275,16 @@ class Solver:
         return sl * ly, sl
 
     @ti.func
+    def _bond(self, b, ufield: ti.template(), ui):
+        """Bond b of a particle with displacement ui: (j, xi, eta, y) with the reference
+        vector xi [m], the relative displacement eta = u_j - u_i [m] (what f32 computes
+        from, see ``_stretch``) and the deformed vector y = xi + eta [m]."""
+        j = self.col[b]
+        xi = self.xi[b]
+        eta = ufield[j] - ui
+        return j, xi, eta, xi + eta
+
+    @ti.func
     def _bond_cross(self, xi, eta, y):
         """xi x y (= xi x eta), in f32 from eta (see ``_stretch``)."""
         c = ti.cast(0.0, self.real)
@@ -408,10 +418,7 @@ class Solver:
         psi_i = sp_i[3]
         for b in range(self.row_ptr[i], self.row_ptr[i + 1]):
             st = self.state[b]
-            j = self.col[b]
-            xi = self.xi[b]
-            eta = src[j] - ui  # f32: see _stretch
-            y = xi + eta
+            j, xi, eta, y = self._bond(b, src, ui)
             il = self.ilen[b]
             s, sl = self._stretch(xi, eta, y, il)
             # the bond's rotation: bitwise the same seen from either end (cross and
@@ -463,10 +470,7 @@ class Solver:
         for b in range(self.row_ptr[i], self.row_ptr[i + 1]):
             st = self.state[b]
             if st != 0:
-                j = self.col[b]
-                xi = self.xi[b]
-                eta = src[j] - ui
-                y = xi + eta
+                j, xi, eta, y = self._bond(b, src, ui)
                 il = self.ilen[b]
                 s, sl = self._stretch(xi, eta, y, il)
                 cr = self._bond_cross(xi, eta, y)
@@ -586,10 +590,7 @@ class Solver:
             n_brk = 0
             for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
                 st = self.state[b]
-                j = self.col[b]
-                xi = self.xi[b]
-                eta = src[j] - up  # f32: see _stretch
-                y = xi + eta
+                j, xi, eta, y = self._bond(b, src, up)
                 il = self.ilen[b]
                 s, sl = self._stretch(xi, eta, y, il)
                 keep = st != 0
@@ -621,10 +622,7 @@ class Solver:
             up = self.u[p]
             for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
                 if self.state[b]:
-                    j = self.col[b]
-                    xi = self.xi[b]
-                    eta = self.u[j] - up  # f32: see _stretch
-                    y = xi + eta
+                    j, xi, eta, y = self._bond(b, self.u, up)
                     il = self.ilen[b]
                     s, sl = self._stretch(xi, eta, y, il)
                     w = ti.cast(self.wgt[b], self.real)
@@ -650,10 +648,7 @@ class Solver:
         up = src[p]
         for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
             st = self.state[b]
-            j = self.col[b]
-            xi = self.xi[b]
-            eta = src[j] - up
-            y = xi + eta
+            j, xi, eta, y = self._bond(b, src, up)
             cr = self._bond_cross(xi, eta, y)
             dd = xi.dot(y)
             r = cr * 0.0
