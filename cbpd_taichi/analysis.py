@@ -243,11 +243,16 @@ class Crack:
         return self.lengths[-1] if self.lengths else 0.0
 
     def summary(self) -> dict:
-        return {"origin": [float(v) for v in self.origin], "t_init": self.t_init,
-                "speed_max": float(max(self.speeds)) if self.speeds else 0.0, "length": self.length,
-                "angle_deg": self.angle_deg, "t_branch": self.t_branch,
-                "branch_xy": None if self.branch_xy is None else [float(v) for v in self.branch_xy],
-                "tip": None if self.tip is None else [float(v) for v in self.tip]}
+        return {
+            "origin": [float(v) for v in self.origin],
+            "t_init": self.t_init,
+            "speed_max": float(max(self.speeds)) if self.speeds else 0.0,
+            "length": self.length,
+            "angle_deg": self.angle_deg,
+            "t_branch": self.t_branch,
+            "branch_xy": None if self.branch_xy is None else [float(v) for v in self.branch_xy],
+            "tip": None if self.tip is None else [float(v) for v in self.tip],
+        }
 
 
 class CrackTracker:
@@ -261,9 +266,27 @@ class CrackTracker:
     attributes ``t_init``, ``t_branch``, ``branch_xy``, ``lengths``, ``speeds``.
     """
 
-    def __init__(self, x, rows, col, damage0, *, origin=None, origins=None, directions=None, segments=(),
-                 dx, delta, threshold=0.35, speed_window=None, init_length=None, branch_gap=None,
-                 angle_length=None, front_radius=None, patch_size=None):
+    def __init__(
+        self,
+        x,
+        rows,
+        col,
+        damage0,
+        *,
+        origin=None,
+        origins=None,
+        directions=None,
+        segments=(),
+        dx,
+        delta,
+        threshold=0.35,
+        speed_window=None,
+        init_length=None,
+        branch_gap=None,
+        angle_length=None,
+        front_radius=None,
+        patch_size=None,
+    ):
         self.x, self.rows, self.col = x, rows, col
         self.damage0 = np.asarray(damage0, float)
         if origins is None:
@@ -409,9 +432,12 @@ class CrackTracker:
         if not self.cracks:
             return {"crack_tip_x": None, "crack_tip_y": None, "crack_length": 0.0, "crack_speed": 0.0}
         c = self.cracks[0]
-        return {"crack_tip_x": None if c.tip is None else float(c.tip[0]),
-                "crack_tip_y": None if c.tip is None else float(c.tip[1]),
-                "crack_length": c.length, "crack_speed": c.speeds[-1]}
+        return {
+            "crack_tip_x": None if c.tip is None else float(c.tip[0]),
+            "crack_tip_y": None if c.tip is None else float(c.tip[1]),
+            "crack_length": c.length,
+            "crack_speed": c.speeds[-1],
+        }
 
     def _grow(self, cracked):
         n = len(self.x)
@@ -425,8 +451,11 @@ class CrackTracker:
             if c.members.size:
                 f = c.front
             else:
-                f = np.nonzero(free & (self.owner < 0)
-                               & (np.linalg.norm(self.x - c.origin, axis=1) <= self.seed_radius * (1 + 1e-9)))[0]
+                f = np.nonzero(
+                    free
+                    & (self.owner < 0)
+                    & (np.linalg.norm(self.x - c.origin, axis=1) <= self.seed_radius * (1 + 1e-9))
+                )[0]
                 self.owner[f] = k  # seeds belong to their crack (the first crack wins a shared seed)
                 c.members = c.added = f
             src.append(f)
@@ -471,7 +500,7 @@ class CrackTracker:
         window = self.speed_window
         if window is None:
             window = 5 * (self.times[-1] - self.times[-2]) if len(self.times) > 1 else 0.0
-        c.speeds.append(speed(self.times[-len(c.lengths):], c.lengths, window) if len(c.lengths) > 1 else 0.0)
+        c.speeds.append(speed(self.times[-len(c.lengths) :], c.lengths, window) if len(c.lengths) > 1 else 0.0)
         if c.t_init is None and L >= self.init_length:
             c.t_init = t
         if c.angle_deg is None and L >= self.angle_length:
@@ -485,16 +514,17 @@ class CrackTracker:
             bins = np.floor(np.where(np.isfinite(c.g), c.g, -1.0) / (2 * self.dx))
             pos = np.searchsorted(c.members, c.added)
             check = np.isin(bins, bins[pos]) | np.isin(bins, bins[pos] - 1)
-            bp = branch_point(self.x[c.members[check]], c.g[check], self.dx, self.branch_gap,
-                              length=L)
+            bp = branch_point(self.x[c.members[check]], c.g[check], self.dx, self.branch_gap, length=L)
             if bp is not None:
                 c.t_branch, c.branch_xy = t, bp
 
     # ------------------------------------------------------------------ checkpoint
     def get_state(self) -> tuple[dict, dict]:
         """(arrays, JSON-able scalars): everything :meth:`set_state` needs to continue bitwise."""
-        arrays = {"times": np.asarray(self.times, np.float64),
-                  "cracked_prev": np.nonzero(self.cracked_prev)[0].astype(np.int64)}
+        arrays = {
+            "times": np.asarray(self.times, np.float64),
+            "cracked_prev": np.nonzero(self.cracked_prev)[0].astype(np.int64),
+        }
         meta = {"t_any": self._t_any, "cracks": []}
         for k, c in enumerate(self.cracks):
             arrays[f"c{k}.members"] = c.members.astype(np.int64)

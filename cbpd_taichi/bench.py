@@ -51,12 +51,12 @@ def beam_scene(nx: int = 228, ny: int = 76, m: float = 3.0, dx: float = 1e-3, fa
         "geometry": {"shapes": [{"type": "rectangle", "x": [0, nx * dx], "y": [0, ny * dx]}]},
         "lattice": {"type": "square", "dx": dx},
         "horizon": {"m": m, "family": family},
-        "material": {"E": 31.37e9, "nu": 0.2, "rho": 2400.0, "K_Ic": 0.8e6, "plane": "strain",
-                     "thickness": dx},
+        "material": {"E": 31.37e9, "nu": 0.2, "rho": 2400.0, "K_Ic": 0.8e6, "plane": "strain", "thickness": dx},
     }
 
 
 # --------------------------------------------------------------------------- runtime
+
 
 def arch_name() -> str:
     import taichi as ti
@@ -90,6 +90,7 @@ def fresh_runtime(arch: str, precision: str):
 
 
 # --------------------------------------------------------------------------- memory
+
 
 def field_bytes(solver) -> dict:
     """Bytes of every Taichi field the solver holds, by attribute name (shape x
@@ -137,6 +138,7 @@ def peak_rss() -> int | None:
 
 
 # --------------------------------------------------------------------------- lattices
+
 
 def square_specimen(nx: int, ny: int, m: float, dx: float = 1e-3):
     """Specimen of a free nx x ny square lattice (the material of :func:`beam_scene`).
@@ -198,13 +200,27 @@ def square_specimen(nx: int, ny: int, m: float, dx: float = 1e-3):
     family = lat.Family(row_ptr.astype(np.int32), col, beta, rev)
     vol = np.full(n, lat.cell_area("square", dx) * material.thickness)
     return Specimen(
-        x=x, vol=vol, family=family, material=material, dx=dx, lattice="square", angle=0.0,
-        cut=np.zeros(nb, bool), nofail=np.zeros(n, bool), vgroup=np.full(n, -1, np.int32),
-        vmask=np.zeros((n, 2)), vamp=np.zeros((n, 2)), bgroup=np.full(n, -1, np.int32),
-        bamp=np.zeros((n, 2)), brad=np.zeros(n), cracks=[])
+        x=x,
+        vol=vol,
+        family=family,
+        material=material,
+        dx=dx,
+        lattice="square",
+        angle=0.0,
+        cut=np.zeros(nb, bool),
+        nofail=np.zeros(n, bool),
+        vgroup=np.full(n, -1, np.int32),
+        vmask=np.zeros((n, 2)),
+        vamp=np.zeros((n, 2)),
+        bgroup=np.full(n, -1, np.int32),
+        bamp=np.zeros((n, 2)),
+        brad=np.zeros(n),
+        cracks=[],
+    )
 
 
 # --------------------------------------------------------------------------- timing
+
 
 def _prepare(spec, model: str):
     """A Solver of ``model`` on ``spec`` with a small random displacement, its first
@@ -239,14 +255,22 @@ def _result(s, best: float, construct_s: float, first_step_s: float, n_steps: in
     fb = field_bytes(s)
     e = s.energies()
     # a timing is only of the intact lattice: the perturbation must break no bond
-    return {"ms_per_step": 1e3 * best, "compile_s": construct_s + first_step_s, "construct_s": construct_s,
-            "first_step_s": first_step_s, "steps": n_steps, "repeats": repeats,
-            "field_bytes": sum(fb.values()), "finite": bool(np.isfinite(e["strain"])),
-            "broken_bonds": e["broken_bonds"]}
+    return {
+        "ms_per_step": 1e3 * best,
+        "compile_s": construct_s + first_step_s,
+        "construct_s": construct_s,
+        "first_step_s": first_step_s,
+        "steps": n_steps,
+        "repeats": repeats,
+        "field_bytes": sum(fb.values()),
+        "finite": bool(np.isfinite(e["strain"])),
+        "broken_bonds": e["broken_bonds"],
+    }
 
 
-def time_model(spec, model: str, n_steps: int | None = None, repeats: int = 7, target_s: float = 0.1,
-               max_steps: int = 200) -> dict:
+def time_model(
+    spec, model: str, n_steps: int | None = None, repeats: int = 7, target_s: float = 0.1, max_steps: int = 200
+) -> dict:
     """Time ``model`` on ``spec`` in the current Taichi runtime.
 
     ``compile_s``: Solver construction (allocation, upload) + first step, which JIT
@@ -282,8 +306,13 @@ def run(nx=228, ny=76, m=3.0, steps=25, with_algorithm1=True, reference=True) ->
     from .model import build_specimen
 
     spec = build_specimen(beam_scene(nx, ny, m))
-    out = {"n_particles": spec.n, "n_bonds": spec.family.n_bonds, "m": m, "arch": arch_name(),
-           "precision": precision_name()}
+    out = {
+        "n_particles": spec.n,
+        "n_bonds": spec.family.n_bonds,
+        "m": m,
+        "arch": arch_name(),
+        "precision": precision_name(),
+    }
     ms, comp, mem = {}, {}, {}
     res = time_interleaved(spec, ("cbpd", "bond_based"), steps)
     if with_algorithm1:
@@ -301,23 +330,37 @@ def run(nx=228, ny=76, m=3.0, steps=25, with_algorithm1=True, reference=True) ->
         ref = build_specimen(beam_scene(nx, ny, m, family="le"))
         rms = {k: v["ms_per_step"] for k, v in time_interleaved(ref, ("cbpd", "bond_based"), steps).items()}
         out["reference_lattice"] = {
-            "family": "le", "n_particles": ref.n, "n_bonds": ref.family.n_bonds, "ms_per_step": rms,
+            "family": "le",
+            "n_particles": ref.n,
+            "n_bonds": ref.family.n_bonds,
+            "ms_per_step": rms,
             "reference_ms": dict(REFERENCE_MS),
             "ratio_cbpd_over_bond_based": rms["cbpd"] / rms["bond_based"],
-            "ratio_over_numba": {k: v / REFERENCE_MS["numba bond-based"] for k, v in rms.items()}}
+            "ratio_over_numba": {k: v / REFERENCE_MS["numba bond-based"] for k, v in rms.items()},
+        }
     return out
 
 
 def algorithm1_skip(n: int, m: float) -> str | None:
     """Why the O(family^2) Algorithm-1 reference is not timed on a case (None: it is)."""
     if n > 50_000:
-        return ("skipped for the 100k and 1M lattices: O(family^2) pair loop with two acos per pair "
-                "(~2 s per step at 100k, m = 3, on a 2-core CPU)")
+        return (
+            "skipped for the 100k and 1M lattices: O(family^2) pair loop with two acos per pair "
+            "(~2 s per step at 100k, m = 3, on a 2-core CPU)"
+        )
     return None
 
 
-def run_case(size: str, m: float, precisions=ALL_PRECISIONS, arch: str = "cpu", repeats: int = 5,
-             target_s: float = 0.15, spec=None, mem_limit: int | None = None):
+def run_case(
+    size: str,
+    m: float,
+    precisions=ALL_PRECISIONS,
+    arch: str = "cpu",
+    repeats: int = 5,
+    target_s: float = 0.15,
+    spec=None,
+    mem_limit: int | None = None,
+):
     """Yield one result dict per precision for a square lattice of ~ALL_SIZES[size] particles."""
     side = int(round(math.sqrt(ALL_SIZES[size])))
     t0 = time.perf_counter()
@@ -326,16 +369,28 @@ def run_case(size: str, m: float, precisions=ALL_PRECISIONS, arch: str = "cpu", 
     build_s = time.perf_counter() - t0
     n, nb = spec.n, spec.family.n_bonds
     for prec in precisions:
-        r = {"case": f"square {side}x{side}, m={m:g}", "n_particles": n, "n_bonds": nb, "m": m,
-             "precision": prec, "arch": None, "specimen_build_s": build_s}
+        r = {
+            "case": f"square {side}x{side}, m={m:g}",
+            "n_particles": n,
+            "n_bonds": nb,
+            "m": m,
+            "precision": prec,
+            "arch": None,
+            "specimen_build_s": build_s,
+        }
         est = estimate_field_bytes(n, nb, prec)
         avail = mem_limit if mem_limit is not None else mem_available()
         # numpy copies made while the solver uploads: ~ 60 bytes per directed bond
         need = est + 60 * nb
         if avail is not None and need > 0.8 * avail:
-            r.update(skipped=f"needs ~{need / 2**30:.1f} GiB, {avail / 2**30:.1f} GiB available",
-                     arch=arch, bytes_per_particle=est / n, bytes_per_particle_estimated=True,
-                     ms_per_step={k: None for k in MODELS}, compile_s={k: None for k in MODELS})
+            r.update(
+                skipped=f"needs ~{need / 2**30:.1f} GiB, {avail / 2**30:.1f} GiB available",
+                arch=arch,
+                bytes_per_particle=est / n,
+                bytes_per_particle_estimated=True,
+                ms_per_step={k: None for k in MODELS},
+                compile_s={k: None for k in MODELS},
+            )
             yield r
             continue
         ms, comp, mem, steps, notes, jit = {}, {}, {}, {}, {}, {}
@@ -347,13 +402,22 @@ def run_case(size: str, m: float, precisions=ALL_PRECISIONS, arch: str = "cpu", 
                 continue
             fresh_runtime(arch, prec)
             r["arch"] = arch_name()
-            t = time_model(spec, model, None, repeats=repeats, target_s=target_s,
-                           max_steps=(20 if m <= 3 else 2) if model == "algorithm1" else 200)
+            t = time_model(
+                spec,
+                model,
+                None,
+                repeats=repeats,
+                target_s=target_s,
+                max_steps=(20 if m <= 3 else 2) if model == "algorithm1" else 200,
+            )
             ms[model], comp[model], steps[model] = t["ms_per_step"], t["compile_s"], t["steps"]
             mem[model] = t["field_bytes"] / n
             # the JIT of the three step kernels: first step less a warm step
-            jit[model] = {"construct_s": t["construct_s"], "first_step_s": t["first_step_s"],
-                          "step_kernels_jit_s": max(0.0, t["first_step_s"] - 2e-3 * t["ms_per_step"])}
+            jit[model] = {
+                "construct_s": t["construct_s"],
+                "first_step_s": t["first_step_s"],
+                "step_kernels_jit_s": max(0.0, t["first_step_s"] - 2e-3 * t["ms_per_step"]),
+            }
             if not t["finite"]:
                 notes[model] = "non-finite energy after the timed steps"
             elif t["broken_bonds"]:
@@ -361,8 +425,12 @@ def run_case(size: str, m: float, precisions=ALL_PRECISIONS, arch: str = "cpu", 
             gc.collect()
         c = ms["cbpd"]
         r.update(
-            ms_per_step=ms, compile_s=comp, compile_detail=jit, steps=steps,
-            bytes_per_particle=mem["cbpd"], bytes_per_particle_by_kernel=mem,
+            ms_per_step=ms,
+            compile_s=comp,
+            compile_detail=jit,
+            steps=steps,
+            bytes_per_particle=mem["cbpd"],
+            bytes_per_particle_by_kernel=mem,
             bytes_per_bond=(mem["cbpd"] * n) / nb if nb else None,
             particle_steps_per_s={k: (n / (v * 1e-3) if v else None) for k, v in ms.items()},
             bond_updates_per_s={k: (nb / (v * 1e-3) if v else None) for k, v in ms.items()},
@@ -377,8 +445,14 @@ def run_case(size: str, m: float, precisions=ALL_PRECISIONS, arch: str = "cpu", 
         gc.collect()
 
 
-def run_all(sizes=tuple(ALL_SIZES), ms_=ALL_M, precisions=ALL_PRECISIONS, arch: str = "cpu", repeats: int = 5,
-            target_s: float = 0.15):
+def run_all(
+    sizes=tuple(ALL_SIZES),
+    ms_=ALL_M,
+    precisions=ALL_PRECISIONS,
+    arch: str = "cpu",
+    repeats: int = 5,
+    target_s: float = 0.15,
+):
     """Yield the result of every (size, m, precision) case, smallest first."""
     for size in sizes:
         for m in ms_:
@@ -388,11 +462,14 @@ def run_all(sizes=tuple(ALL_SIZES), ms_=ALL_M, precisions=ALL_PRECISIONS, arch: 
 
 # --------------------------------------------------------------------------- output
 
+
 def format_table(r: dict) -> str:
     ms = r["ms_per_step"]
-    lines = [f"lattice: {r['n_particles']} particles, {r['n_bonds']} directed bonds, m = {r['m']:g}, "
-             f"arch {r['arch']}, {r['precision']}",
-             f"{'kernel':<28}{'ms/step':>10}{'vs bond-based':>16}"]
+    lines = [
+        f"lattice: {r['n_particles']} particles, {r['n_bonds']} directed bonds, m = {r['m']:g}, "
+        f"arch {r['arch']}, {r['precision']}",
+        f"{'kernel':<28}{'ms/step':>10}{'vs bond-based':>16}",
+    ]
     for k in ("bond_based", "cbpd", "algorithm1"):
         if ms.get(k) is None:
             continue
@@ -402,8 +479,10 @@ def format_table(r: dict) -> str:
     ref = r.get("reference_lattice")
     if ref:
         rms = ref["ms_per_step"]
-        lines.append(f"reference lattice ({ref['family']} family): {ref['n_particles']} particles, "
-                     f"{ref['n_bonds']} directed bonds")
+        lines.append(
+            f"reference lattice ({ref['family']} family): {ref['n_particles']} particles, "
+            f"{ref['n_bonds']} directed bonds"
+        )
         lines.append(f"{'kernel':<28}{'ms/step':>10}{'vs numba 1.36 ms':>18}")
         for k in ("bond_based", "cbpd"):
             lines.append(f"{NAMES[k]:<28}{rms[k]:>10.3f}{ref['ratio_over_numba'][k]:>17.2f}x")
@@ -416,9 +495,11 @@ def _fmt(v, spec):
 
 
 def table_header() -> str:
-    return (f"{'particles':>10} {'m':>2} {'prec':>4} {'bonds':>11} {'B/part':>7} "
-            f"{'cbpd ms':>9} {'bb ms':>9} {'alg1 ms':>9} {'cbpd/bb':>7} {'alg1/cbpd':>9} "
-            f"{'cbpd Mbond/s':>12} {'cbpd Mpart/s':>12} {'compile s':>10}")
+    return (
+        f"{'particles':>10} {'m':>2} {'prec':>4} {'bonds':>11} {'B/part':>7} "
+        f"{'cbpd ms':>9} {'bb ms':>9} {'alg1 ms':>9} {'cbpd/bb':>7} {'alg1/cbpd':>9} "
+        f"{'cbpd Mbond/s':>12} {'cbpd Mpart/s':>12} {'compile s':>10}"
+    )
 
 
 def table_row(r: dict) -> str:
@@ -426,11 +507,13 @@ def table_row(r: dict) -> str:
     if r.get("skipped"):
         return f"{r['n_particles']:>10} {r['m']:>2g} {r['precision']:>4} {r['n_bonds']:>11}  skipped: {r['skipped']}"
     bu, ps = r["bond_updates_per_s"]["cbpd"], r["particle_steps_per_s"]["cbpd"]
-    return (f"{r['n_particles']:>10} {r['m']:>2g} {r['precision']:>4} {r['n_bonds']:>11} "
-            f"{r['bytes_per_particle']:>7.0f} {_fmt(ms['cbpd'], '9.3f')} {_fmt(ms['bond_based'], '9.3f')} "
-            f"{_fmt(ms['algorithm1'], '9.2f')} {r['ratio_cbpd_over_bond_based']:>7.2f} "
-            f"{_fmt(r['speedup_over_algorithm1'], '9.1f')} {bu / 1e6:>12.1f} {ps / 1e6:>12.2f} "
-            f"{r['compile_s']['cbpd']:>10.2f}")
+    return (
+        f"{r['n_particles']:>10} {r['m']:>2g} {r['precision']:>4} {r['n_bonds']:>11} "
+        f"{r['bytes_per_particle']:>7.0f} {_fmt(ms['cbpd'], '9.3f')} {_fmt(ms['bond_based'], '9.3f')} "
+        f"{_fmt(ms['algorithm1'], '9.2f')} {r['ratio_cbpd_over_bond_based']:>7.2f} "
+        f"{_fmt(r['speedup_over_algorithm1'], '9.1f')} {bu / 1e6:>12.1f} {ps / 1e6:>12.2f} "
+        f"{r['compile_s']['cbpd']:>10.2f}"
+    )
 
 
 def machine() -> str:

@@ -72,8 +72,9 @@ def parse_every(text: str) -> tuple[str, float | int]:
     try:
         v = Num("s", gt=0).check(text, "--checkpoint-every", _Ctx("--checkpoint-every"))
     except SceneFileError:
-        raise ValueError(f"{text!r}: give simulated seconds (e.g. 5e-5 or '50 us') or a step count "
-                         "(e.g. 500steps)") from None
+        raise ValueError(
+            f"{text!r}: give simulated seconds (e.g. 5e-5 or '50 us') or a step count (e.g. 500steps)"
+        ) from None
     if not math.isfinite(v) or v <= 0:
         raise ValueError(f"{text!r}: must be a positive time")
     return "time", float(v)
@@ -140,14 +141,17 @@ def read(path: Path, *, scene: dict | None = None) -> tuple[dict[str, np.ndarray
     with ``scene``, its scene name and config hash. Raises CheckpointError naming the file."""
     path = Path(path)
     if not path.is_file():
-        raise CheckpointError(f"{path}: no checkpoint. Fix: a run writes one when interrupted (Ctrl-C, "
-                              "SIGTERM), when it diverges, or every --checkpoint-every.")
+        raise CheckpointError(
+            f"{path}: no checkpoint. Fix: a run writes one when interrupted (Ctrl-C, "
+            "SIGTERM), when it diverges, or every --checkpoint-every."
+        )
     try:
         with np.load(path, allow_pickle=False) as z:
             data = {k: z[k] for k in z.files}
     except Exception as e:  # truncated zip, bad CRC, not an npz, pickled object ...
-        raise CheckpointError(f"{path}: the checkpoint is truncated or corrupted and was not loaded "
-                              f"({type(e).__name__}: {e}).") from None
+        raise CheckpointError(
+            f"{path}: the checkpoint is truncated or corrupted and was not loaded ({type(e).__name__}: {e})."
+        ) from None
     if _DIGEST not in data or _META not in data:
         raise CheckpointError(f"{path}: not a cbpd_taichi checkpoint (no digest/metadata); it was not loaded.")
     stored = str(data[_DIGEST])
@@ -160,21 +164,27 @@ def read(path: Path, *, scene: dict | None = None) -> tuple[dict[str, np.ndarray
     data.pop(_DIGEST)
     ver = meta.get("format_version")
     if ver != FORMAT_VERSION:
-        raise CheckpointError(f"{path}: checkpoint format version {ver!r}, this cbpd_taichi reads version "
-                              f"{FORMAT_VERSION}; rerun the scene.")
+        raise CheckpointError(
+            f"{path}: checkpoint format version {ver!r}, this cbpd_taichi reads version "
+            f"{FORMAT_VERSION}; rerun the scene."
+        )
     if scene is not None:
         if meta.get("scene") != scene["name"]:
-            raise CheckpointError(f"{path}: the checkpoint is of scene {meta.get('scene')!r}, the run folder's "
-                                  f"config.yaml is scene {scene['name']!r}; refusing to load it.")
+            raise CheckpointError(
+                f"{path}: the checkpoint is of scene {meta.get('scene')!r}, the run folder's "
+                f"config.yaml is scene {scene['name']!r}; refusing to load it."
+            )
         sha = config_sha256(scene)
         if meta.get("config_sha256") != sha:
-            raise CheckpointError(f"{path}: the checkpoint was written for another configuration (config_sha256 "
-                                  f"{str(meta.get('config_sha256'))[:12]}..., config.yaml gives {sha[:12]}...); "
-                                  "refusing to load it.")
+            raise CheckpointError(
+                f"{path}: the checkpoint was written for another configuration (config_sha256 "
+                f"{str(meta.get('config_sha256'))[:12]}..., config.yaml gives {sha[:12]}...); "
+                "refusing to load it."
+            )
     return data, meta
 
 
 def split(data: dict[str, np.ndarray], prefix: str) -> dict[str, np.ndarray]:
     """The entries ``prefix.<name>`` of a checkpoint as {name: array}."""
     p = prefix + "."
-    return {k[len(p):]: v for k, v in data.items() if k.startswith(p)}
+    return {k[len(p) :]: v for k, v in data.items() if k.startswith(p)}

@@ -11,40 +11,91 @@ def _calibrate(args) -> int:
     from .material import Material, MaterialError
 
     try:
-        m = Material(E=args.E, nu=args.nu, rho=args.rho, G_c=args.Gc, thickness=args.h or args.dx,
-                     delta=args.m * args.dx, dx=args.dx, lattice=args.lattice, family_rule=args.family,
-                     plane=args.plane, calibration=args.calibration, model=args.model, pair_term=args.pair_term)
+        m = Material(
+            E=args.E,
+            nu=args.nu,
+            rho=args.rho,
+            G_c=args.Gc,
+            thickness=args.h or args.dx,
+            delta=args.m * args.dx,
+            dx=args.dx,
+            lattice=args.lattice,
+            family_rule=args.family,
+            plane=args.plane,
+            calibration=args.calibration,
+            model=args.model,
+            pair_term=args.pair_term,
+        )
         eff = m.effective()
         limit = m.nu_stable_max() if m.model == "cbpd" else None
     except MaterialError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     out = {
-        "c_n": m.c_n, "k_t": m.k_t, "pair": m.pair, "w_c": m.w_c, "G_c": m.Gc,
-        "nu_stable_min": -1.0, "nu_stable_max": limit,
-        "E_eff": eff["E_eff"], "nu_eff": eff["nu_eff"], "shear_anisotropy": eff["shear_anisotropy"],
-        "C11": eff["C11"], "C12": eff["C12"], "C44": eff["C44"],
-        "dt_stable": m.stable_dt(), "dt_bloch": m.bloch_dt(),
-        "units": {"c_n": "J/m^7", "k_t": "J/m^9", "w_c": "J/m^6", "G_c": "J/m^2", "E_eff": "Pa",
-                  "C11": "Pa", "C12": "Pa", "C44": "Pa", "dt_stable": "s", "dt_bloch": "s"},
-        "input": {"E": args.E, "nu": args.nu, "rho": args.rho, "G_c": args.Gc, "dx": args.dx, "m": args.m,
-                  "lattice": args.lattice, "family": args.family, "plane": args.plane,
-                  "calibration": args.calibration, "pair_term": args.pair_term, "thickness": args.h or args.dx},
+        "c_n": m.c_n,
+        "k_t": m.k_t,
+        "pair": m.pair,
+        "w_c": m.w_c,
+        "G_c": m.Gc,
+        "nu_stable_min": -1.0,
+        "nu_stable_max": limit,
+        "E_eff": eff["E_eff"],
+        "nu_eff": eff["nu_eff"],
+        "shear_anisotropy": eff["shear_anisotropy"],
+        "C11": eff["C11"],
+        "C12": eff["C12"],
+        "C44": eff["C44"],
+        "dt_stable": m.stable_dt(),
+        "dt_bloch": m.bloch_dt(),
+        "units": {
+            "c_n": "J/m^7",
+            "k_t": "J/m^9",
+            "w_c": "J/m^6",
+            "G_c": "J/m^2",
+            "E_eff": "Pa",
+            "C11": "Pa",
+            "C12": "Pa",
+            "C44": "Pa",
+            "dt_stable": "s",
+            "dt_bloch": "s",
+        },
+        "input": {
+            "E": args.E,
+            "nu": args.nu,
+            "rho": args.rho,
+            "G_c": args.Gc,
+            "dx": args.dx,
+            "m": args.m,
+            "lattice": args.lattice,
+            "family": args.family,
+            "plane": args.plane,
+            "calibration": args.calibration,
+            "pair_term": args.pair_term,
+            "thickness": args.h or args.dx,
+        },
     }
     if args.json:
         print(json.dumps(out))
         return 0
-    print(f"{m.model} material, plane {m.plane}, {m.lattice} lattice dx = {m.dx:g} m, m = {args.m:g} "
-          f"(delta = {m.delta:g} m), family {m.family_rule}, {m.calibration} calibration")
-    print(f"  c_n = {m.c_n:.6g} J/m^7   k_t = {m.k_t:.6g} J/m^9 ({m.pair} form of the bond-pair term)   "
-          f"w_c = {m.w_c:.6g} J/m^6")
+    print(
+        f"{m.model} material, plane {m.plane}, {m.lattice} lattice dx = {m.dx:g} m, m = {args.m:g} "
+        f"(delta = {m.delta:g} m), family {m.family_rule}, {m.calibration} calibration"
+    )
+    print(
+        f"  c_n = {m.c_n:.6g} J/m^7   k_t = {m.k_t:.6g} J/m^9 ({m.pair} form of the bond-pair term)   "
+        f"w_c = {m.w_c:.6g} J/m^6"
+    )
     if limit is not None:
         form = "the paper's rotation form" if m.pair_term == "rotation" else "pair_term auto"
         print(f"  stable Poisson's ratio on this lattice ({form}): -1 < nu <= {limit:.4f}")
-    print(f"  measured on the lattice: E_eff = {eff['E_eff']:.6g} Pa ({eff['E_eff'] / m.E:.4f} E), "
-          f"nu_eff = {eff['nu_eff']:.4f}, C44/((C11-C12)/2) = {eff['shear_anisotropy']:.4f}")
-    print(f"  stable time step (Eq. 47 with bond-pair term) {out['dt_stable']:.4g} s "
-          f"(exact periodic-lattice limit {out['dt_bloch']:.4g} s)")
+    print(
+        f"  measured on the lattice: E_eff = {eff['E_eff']:.6g} Pa ({eff['E_eff'] / m.E:.4f} E), "
+        f"nu_eff = {eff['nu_eff']:.4f}, C44/((C11-C12)/2) = {eff['shear_anisotropy']:.4f}"
+    )
+    print(
+        f"  stable time step (Eq. 47 with bond-pair term) {out['dt_stable']:.4g} s "
+        f"(exact periodic-lattice limit {out['dt_bloch']:.4g} s)"
+    )
     return 0
 
 
@@ -60,8 +111,10 @@ def _bench(args) -> int:
             return 2
         ms = tuple(float(v) for v in args.m.split(",")) if args.m else bench.ALL_M
         if not args.json:
-            print(f"machine: {bench.machine()}; arch {args.arch}; cold kernel cache (offline_cache=False); "
-                  "best of 5 repeats, ms per full step; compile s = Solver construction + first step (cbpd)")
+            print(
+                f"machine: {bench.machine()}; arch {args.arch}; cold kernel cache (offline_cache=False); "
+                "best of 5 repeats, ms per full step; compile s = Solver construction + first step (cbpd)"
+            )
             print(bench.table_header())
         for r in bench.run_all(sizes, ms, precs, args.arch, target_s=args.target_s):
             print(json.dumps(r) if args.json else bench.table_row(r), flush=True)
@@ -85,11 +138,13 @@ def _load_scene(args):
     try:
         raw = yaml.safe_load(path.read_text())
     except yaml.YAMLError as e:
-        raise schema.SceneFileError(path, "(yaml)", f"not valid YAML: {e}", "fix the syntax at the line shown.") \
-            from None
+        raise schema.SceneFileError(
+            path, "(yaml)", f"not valid YAML: {e}", "fix the syntax at the line shown."
+        ) from None
     if not isinstance(raw, dict):
-        raise schema.SceneFileError(path, "(top level)", "the file is not a YAML mapping",
-                                    "start from an example in scenes/.")
+        raise schema.SceneFileError(
+            path, "(top level)", "the file is not a YAML mapping", "start from an example in scenes/."
+        )
     sets = list(args.set or [])
     if args.t_end is not None:
         sets.append(f"time.t_end={args.t_end}")
@@ -141,15 +196,30 @@ def _scene(args) -> int:
         if not args.no_render:
             renderer = _make_render_hook(args, scene, spec)
         if not args.quiet:
-            print(f"{scene['name']}: {spec.n} particles, {spec.family.n_bonds // 2} bonds, dt = {dt:.4g} s "
-                  f"(stable {dt_stable:.4g} s), t_end = {scene['time']['t_end']:.4g} s -> {run_dir}")
-        r = run.Runner(scene, run_dir, spec=spec, dt=dt, dt_stable=dt_stable, quiet=args.quiet, render=renderer,
-                       arch=args.arch, precision=args.precision, checkpoint_every=args.checkpoint_every,
-                       handle_signals=True)
+            print(
+                f"{scene['name']}: {spec.n} particles, {spec.family.n_bonds // 2} bonds, dt = {dt:.4g} s "
+                f"(stable {dt_stable:.4g} s), t_end = {scene['time']['t_end']:.4g} s -> {run_dir}"
+            )
+        r = run.Runner(
+            scene,
+            run_dir,
+            spec=spec,
+            dt=dt,
+            dt_stable=dt_stable,
+            quiet=args.quiet,
+            render=renderer,
+            arch=args.arch,
+            precision=args.precision,
+            checkpoint_every=args.checkpoint_every,
+            handle_signals=True,
+        )
         s = r.run()
     except KeyboardInterrupt:
-        print(f"error: interrupted before the run loop started (or by a second Ctrl-C); {run_dir} holds the "
-              "last checkpoint written, if any.", file=sys.stderr)
+        print(
+            f"error: interrupted before the run loop started (or by a second Ctrl-C); {run_dir} holds the "
+            "last checkpoint written, if any.",
+            file=sys.stderr,
+        )
         return 130
     return _finish_run(args, r, s, renderer)
 
@@ -164,8 +234,11 @@ def _finish_run(args, r, s, renderer) -> int:
     if not args.quiet:
         _print_summary(s)
     if s["status"] == "interrupted":
-        print(f"interrupted by {s['signal']} at t = {s['t_end']:.6g} s ({s['n_steps']} steps): the full state "
-              f"is in {r.checkpoint_path}\nresume with: {s['resume_command']}", file=sys.stderr)
+        print(
+            f"interrupted by {s['signal']} at t = {s['t_end']:.6g} s ({s['n_steps']} steps): the full state "
+            f"is in {r.checkpoint_path}\nresume with: {s['resume_command']}",
+            file=sys.stderr,
+        )
         return run.EXIT_SIGNAL.get(r.signal_received, 130)
     if s["status"] != "ok":
         print(f"error: {s.get('message', 'the run failed')}", file=sys.stderr)
@@ -188,8 +261,10 @@ def _resume(args) -> int:
     cfg = run_dir / "config.yaml"
     cp = run_dir / ckpt.NAME
     if not cfg.is_file():
-        print(f"error: {run_dir}: not a run folder (no config.yaml). Fix: give the folder a `scene` run wrote.",
-              file=sys.stderr)
+        print(
+            f"error: {run_dir}: not a run folder (no config.yaml). Fix: give the folder a `scene` run wrote.",
+            file=sys.stderr,
+        )
         return 2
     try:
         raw = yaml.safe_load(cfg.read_text())
@@ -200,9 +275,11 @@ def _resume(args) -> int:
         scene = schema.validate(raw, cfg)
         arrays, meta = ckpt.read(cp, scene=scene)
         if meta.get("reason") == "diverged":
-            raise ckpt.CheckpointError(f"{cp}: the checkpoint holds the state of a run that diverged; resuming "
-                                       "it would diverge again. Fix the scene (see summary.json's message) and "
-                                       "run it again with `scene`.")
+            raise ckpt.CheckpointError(
+                f"{cp}: the checkpoint holds the state of a run that diverged; resuming "
+                "it would diverge again. Fix the scene (see summary.json's message) and "
+                "run it again with `scene`."
+            )
         summ = run_dir / "summary.json"
         if summ.is_file():
             try:
@@ -210,12 +287,15 @@ def _resume(args) -> int:
             except ValueError:
                 prev = None
             if prev in ("ok", "energy_error"):
-                raise ckpt.CheckpointError(f"{run_dir}: the run is complete (summary.json status {prev}); nothing "
-                                           f"to resume from {cp}.")
+                raise ckpt.CheckpointError(
+                    f"{run_dir}: the run is complete (summary.json status {prev}); nothing to resume from {cp}."
+                )
         spec, dt, dt_stable = run.prepare(scene)
         if float(arrays["solver.dt"]) != dt:
-            raise ckpt.CheckpointError(f"{cp}: the checkpoint's dt = {float(arrays['solver.dt'])!r} s differs "
-                                       f"from the dt = {dt!r} s of {cfg}; refusing to load it.")
+            raise ckpt.CheckpointError(
+                f"{cp}: the checkpoint's dt = {float(arrays['solver.dt'])!r} s differs "
+                f"from the dt = {dt!r} s of {cfg}; refusing to load it."
+            )
         run.check_history(run_dir / "history.csv", int(meta["history_bytes"]), int(meta["rows_written"]))
     except (ckpt.CheckpointError, schema.SceneFileError, run.RunError) as e:
         print(f"error: {e}", file=sys.stderr)
@@ -233,18 +313,33 @@ def _resume(args) -> int:
             renderer = _make_render_hook(args, scene, spec)
             _resume_frames(renderer, run_dir, int(meta["frame"]))
         if not args.quiet:
-            print(f"{scene['name']}: resuming {run_dir} at t = {meta['t']:.6g} s (step {meta['step']}, checkpoint "
-                  f"written {meta['reason']}), t_end = {scene['time']['t_end']:.4g} s")
-        r = run.Runner(scene, run_dir, spec=spec, dt=dt, dt_stable=dt_stable, quiet=args.quiet, render=renderer,
-                       arch=arch, precision=precision, checkpoint_every=tuple(every) if every else None,
-                       handle_signals=True)
+            print(
+                f"{scene['name']}: resuming {run_dir} at t = {meta['t']:.6g} s (step {meta['step']}, checkpoint "
+                f"written {meta['reason']}), t_end = {scene['time']['t_end']:.4g} s"
+            )
+        r = run.Runner(
+            scene,
+            run_dir,
+            spec=spec,
+            dt=dt,
+            dt_stable=dt_stable,
+            quiet=args.quiet,
+            render=renderer,
+            arch=arch,
+            precision=precision,
+            checkpoint_every=tuple(every) if every else None,
+            handle_signals=True,
+        )
         s = r.run(resume=(arrays, meta))
     except ckpt.CheckpointError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"error: interrupted before the run loop started (or by a second Ctrl-C); {cp} is the last "
-              "checkpoint written.", file=sys.stderr)
+        print(
+            f"error: interrupted before the run loop started (or by a second Ctrl-C); {cp} is the last "
+            "checkpoint written.",
+            file=sys.stderr,
+        )
         return 130
     return _finish_run(args, r, s, renderer)
 
@@ -282,13 +377,17 @@ def _print_summary(s):
     def us(v):
         return "-" if v is None else f"{v * 1e6:.1f} us"
 
-    print(f"status {s['status']}, {s['n_steps']} steps in {s['wall_time_s']:.1f} s wall; "
-          f"t_crack_init {us(s['t_crack_init'])}, max crack speed {s['crack_speed_max']:.0f} m/s, "
-          f"t_branch {us(s['t_branch'])}, fragments {s['n_fragments']}"
-          + ("" if s["energy_balance_error"] is None else f", energy balance error {s['energy_balance_error']:.2%}"))
+    print(
+        f"status {s['status']}, {s['n_steps']} steps in {s['wall_time_s']:.1f} s wall; "
+        f"t_crack_init {us(s['t_crack_init'])}, max crack speed {s['crack_speed_max']:.0f} m/s, "
+        f"t_branch {us(s['t_branch'])}, fragments {s['n_fragments']}"
+        + ("" if s["energy_balance_error"] is None else f", energy balance error {s['energy_balance_error']:.2%}")
+    )
     if "residual_relative" in s:
-        print(f"ADR residual force norm {s['residual_force_norm']:.4g} N/m^3 "
-              f"({s['residual_relative']:.3g} of the reaction norm)")
+        print(
+            f"ADR residual force norm {s['residual_force_norm']:.4g} N/m^3 "
+            f"({s['residual_relative']:.3g} of the reaction norm)"
+        )
 
 
 def _make_render_hook(args, scene, spec):
@@ -310,8 +409,11 @@ def _render(args) -> int:
     run_dir = Path(args.run_dir)
     cfg = run_dir / "config.yaml"
     if not cfg.is_file() or not (run_dir / "states").is_dir():
-        print(f"error: {run_dir}: not a run folder (needs config.yaml and states/). Fix: give the folder "
-              "a `scene` run wrote.", file=sys.stderr)
+        print(
+            f"error: {run_dir}: not a run folder (needs config.yaml and states/). Fix: give the folder "
+            "a `scene` run wrote.",
+            file=sys.stderr,
+        )
         return 2
     scene = schema.validate(yaml.safe_load(cfg.read_text()), cfg)
     states = load_states(run_dir)
@@ -325,8 +427,17 @@ def _render(args) -> int:
         print(f"error: {out}: exists and is not empty. Fix: choose another --out or add --force.", file=sys.stderr)
         return 2
     size = tuple(int(v) for v in args.size.lower().split("x")) if args.size else None
-    fw = FrameWriter(scene, spec, renderer=args.renderer, quiet=args.quiet, size=size,
-                     fields=args.field or None, magnification=args.magnification, out_dir=out, vtu=args.vtu)
+    fw = FrameWriter(
+        scene,
+        spec,
+        renderer=args.renderer,
+        quiet=args.quiet,
+        size=size,
+        fields=args.field or None,
+        magnification=args.magnification,
+        out_dir=out,
+        vtu=args.vtu,
+    )
     for k, (_, st) in enumerate(states):
         fw(None, k, st)
     for p in fw.finish():
@@ -348,8 +459,9 @@ def _list(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m cbpd_taichi",
-                                description="Conjugated-bond peridynamics (Zhou et al. 2017) in Taichi")
+    p = argparse.ArgumentParser(
+        prog="python -m cbpd_taichi", description="Conjugated-bond peridynamics (Zhou et al. 2017) in Taichi"
+    )
     sub = p.add_subparsers(dest="command", required=True)
 
     c = sub.add_parser("calibrate", help="micro-constants, stable nu range and effective constants on a lattice")
@@ -365,9 +477,13 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--plane", choices=["strain", "stress"], default="strain")
     c.add_argument("--calibration", choices=["lattice", "continuum"], default="lattice")
     c.add_argument("--model", choices=["cbpd", "bond_based"], default="cbpd")
-    c.add_argument("--pair-term", choices=["auto", "rotation"], default="auto",
-                   help="bond-pair term: auto (rotation form where k_t >= 0, stretch form where k_t < 0, "
-                        "stable for every nu) or the paper's rotation form")
+    c.add_argument(
+        "--pair-term",
+        choices=["auto", "rotation"],
+        default="auto",
+        help="bond-pair term: auto (rotation form where k_t >= 0, stretch form where k_t < 0, "
+        "stable for every nu) or the paper's rotation form",
+    )
     c.add_argument("--json", action="store_true", help="print one JSON object")
     c.set_defaults(func=_calibrate)
 
@@ -381,25 +497,41 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--t-end", type=float, default=None, help="simulated end time [s] (overrides time.t_end)")
     s.add_argument("--no-render", action="store_true", help="write no frames or GIF")
     s.add_argument("--vtu", action="store_true", help="also write vtu/state_NNNN.vtu for ParaView (needs meshio)")
-    s.add_argument("--renderer", default="auto", choices=["auto", "ggui", "raster"],
-                   help="frame renderer: GGUI offscreen (needs Vulkan) or the pure-Taichi rasteriser")
+    s.add_argument(
+        "--renderer",
+        default="auto",
+        choices=["auto", "ggui", "raster"],
+        help="frame renderer: GGUI offscreen (needs Vulkan) or the pure-Taichi rasteriser",
+    )
     s.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
-    s.add_argument("--checkpoint-every", type=_checkpoint_every, default=None, metavar="X",
-                   help="write RUN_DIR/checkpoint.npz (full state, atomically) every X simulated seconds "
-                        "(a number, e.g. 5e-5, or with a unit, e.g. '50us') or every N steps (written e.g. "
-                        "500steps). A checkpoint is also written on Ctrl-C/SIGTERM (exit 130/143) and on "
-                        "divergence (exit 3); continue with `resume RUN_DIR`")
+    s.add_argument(
+        "--checkpoint-every",
+        type=_checkpoint_every,
+        default=None,
+        metavar="X",
+        help="write RUN_DIR/checkpoint.npz (full state, atomically) every X simulated seconds "
+        "(a number, e.g. 5e-5, or with a unit, e.g. '50us') or every N steps (written e.g. "
+        "500steps). A checkpoint is also written on Ctrl-C/SIGTERM (exit 130/143) and on "
+        "divergence (exit 3); continue with `resume RUN_DIR`",
+    )
     s.set_defaults(func=_scene)
 
-    rs = sub.add_parser("resume", help="continue an interrupted run from RUN_DIR/checkpoint.npz to t_end",
-                        description="Continue an interrupted run from RUN_DIR/checkpoint.npz (written on Ctrl-C, "
-                                    "SIGTERM or every --checkpoint-every) to t_end, as the uninterrupted run would "
-                                    "have (bitwise on CPU f64). The checkpoint is verified first (checksum, format "
-                                    "version, scene and config hash against RUN_DIR/config.yaml); a bad one is "
-                                    "refused with exit status 2 and nothing is changed.")
+    rs = sub.add_parser(
+        "resume",
+        help="continue an interrupted run from RUN_DIR/checkpoint.npz to t_end",
+        description="Continue an interrupted run from RUN_DIR/checkpoint.npz (written on Ctrl-C, "
+        "SIGTERM or every --checkpoint-every) to t_end, as the uninterrupted run would "
+        "have (bitwise on CPU f64). The checkpoint is verified first (checksum, format "
+        "version, scene and config hash against RUN_DIR/config.yaml); a bad one is "
+        "refused with exit status 2 and nothing is changed.",
+    )
     rs.add_argument("run_dir", help="a run folder written by `scene` (config.yaml, checkpoint.npz, history.csv)")
-    rs.add_argument("--arch", default=None, choices=["cpu", "gpu", "cuda", "vulkan"],
-                    help="back end (default: the checkpoint's); the precision is always the checkpoint's")
+    rs.add_argument(
+        "--arch",
+        default=None,
+        choices=["cpu", "gpu", "cuda", "vulkan"],
+        help="back end (default: the checkpoint's); the precision is always the checkpoint's",
+    )
     rs.add_argument("--no-render", action="store_true", help="write no frames or GIF")
     rs.add_argument("--vtu", action="store_true", help="also write VTU files (needs meshio)")
     rs.add_argument("--renderer", default="auto", choices=["auto", "ggui", "raster"])
@@ -408,8 +540,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser("render", help="re-render the saved states of a run folder")
     r.add_argument("run_dir")
-    r.add_argument("--field", action="append", choices=["damage", "energy", "displacement", "ux", "uy", "velocity"],
-                   help="field(s) to draw (default: the scene's output.fields)")
+    r.add_argument(
+        "--field",
+        action="append",
+        choices=["damage", "energy", "displacement", "ux", "uy", "velocity"],
+        help="field(s) to draw (default: the scene's output.fields)",
+    )
     r.add_argument("--magnification", type=float, default=None, help="displacement magnification")
     r.add_argument("--renderer", default="auto", choices=["auto", "ggui", "raster"])
     r.add_argument("--size", default=None, help="image size WxH in pixels")
@@ -433,18 +569,30 @@ def build_parser() -> argparse.ArgumentParser:
 
     b = sub.add_parser("bench", help="time one step of the O(N), Algorithm-1 and bond-based kernels")
     b.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
-    b.add_argument("--precision", default=None, choices=["f64", "f32"],
-                   help="real precision (default f64; with --all: both)")
-    b.add_argument("--steps", type=int, default=25,
-                   help="timed steps per repeat of the notched-beam case (best of 9 interleaved repeats)")
+    b.add_argument(
+        "--precision", default=None, choices=["f64", "f32"], help="real precision (default f64; with --all: both)"
+    )
+    b.add_argument(
+        "--steps",
+        type=int,
+        default=25,
+        help="timed steps per repeat of the notched-beam case (best of 9 interleaved repeats)",
+    )
     b.add_argument("--no-algorithm1", action="store_true", help="skip the slow reference kernel")
-    b.add_argument("--all", action="store_true",
-                   help="square lattices of ~10k, 100k, 1M particles, m = 3 and 6, f64 and f32 "
-                        "(one line per case; a few minutes on a 2-core CPU)")
+    b.add_argument(
+        "--all",
+        action="store_true",
+        help="square lattices of ~10k, 100k, 1M particles, m = 3 and 6, f64 and f32 "
+        "(one line per case; a few minutes on a 2-core CPU)",
+    )
     b.add_argument("--sizes", default=None, help="with --all: subset of 10k,100k,1M")
     b.add_argument("--m", default=None, help="with --all: subset of the horizons, e.g. 3 or 3,6")
-    b.add_argument("--target-s", type=float, default=0.15,
-                   help="with --all: seconds per timed repeat (sets the step count; at least 1 step)")
+    b.add_argument(
+        "--target-s",
+        type=float,
+        default=0.15,
+        help="with --all: seconds per timed repeat (sets the step count; at least 1 step)",
+    )
     b.add_argument("--json", action="store_true", help="JSON (with --all: one object per line per case)")
     b.set_defaults(func=_bench)
     return p

@@ -39,8 +39,19 @@ class FrameWriter:
     """The run's render hook: ``__call__(runner, index, state)`` per saved state,
     ``finish(runner)`` writes the GIFs (and MP4s)."""
 
-    def __init__(self, scene: dict, spec, *, renderer: str = "auto", quiet: bool = False, size=None,
-                 fields=None, magnification=None, out_dir: Path | None = None, vtu: bool = False):
+    def __init__(
+        self,
+        scene: dict,
+        spec,
+        *,
+        renderer: str = "auto",
+        quiet: bool = False,
+        size=None,
+        fields=None,
+        magnification=None,
+        out_dir: Path | None = None,
+        vtu: bool = False,
+    ):
         from .render import Renderer
 
         self.x = spec.x
@@ -64,11 +75,17 @@ class FrameWriter:
         from .render import deformed
 
         pos = deformed(self.x, state["u"].astype(np.float64), self.mag)
-        return self.renderer.frame(pos, field_of(state, field), field=field, dx=self.dx,
-                                   t=None if self.adr else float(state["t"]), bounds=self.bounds)
+        return self.renderer.frame(
+            pos,
+            field_of(state, field),
+            field=field,
+            dx=self.dx,
+            t=None if self.adr else float(state["t"]),
+            bounds=self.bounds,
+        )
 
     def __call__(self, runner, index: int, state: dict):
-        out = (self.out_dir or runner.dir / "frames")
+        out = self.out_dir or runner.dir / "frames"
         out.mkdir(parents=True, exist_ok=True)
         for f in self.fields:
             p = out / f"{f}_{index:04d}.png"
@@ -116,9 +133,11 @@ def write_vtu(path: Path, x_ref: np.ndarray, state: dict) -> Path:
     pts[:, :2] = x_ref + u
     cells = [("vertex", np.arange(len(x_ref)).reshape(-1, 1))]
     pad = np.zeros((len(x_ref), 1))
-    data = {"damage": state["damage"].astype(np.float64),
-            "displacement": np.hstack([u, pad]),
-            "velocity": np.hstack([state["v"].astype(np.float64), pad]),
-            "strain_energy_density": state["W"].astype(np.float64)}
+    data = {
+        "damage": state["damage"].astype(np.float64),
+        "displacement": np.hstack([u, pad]),
+        "velocity": np.hstack([state["v"].astype(np.float64), pad]),
+        "strain_energy_density": state["W"].astype(np.float64),
+    }
     meshio.write(str(path), meshio.Mesh(pts, cells, point_data=data))
     return Path(path)

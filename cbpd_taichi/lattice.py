@@ -285,8 +285,9 @@ def _bond_weights(x, i, j, delta, dx, rule, lattice, angle_deg):
     return family_weights(uniq.astype(float) @ a, delta, dx, rule, lattice)[inv.ravel()]
 
 
-def build_family(x: np.ndarray, delta: float, dx: float, rule: str = "partial_area",
-                 lattice: str = "square", angle_deg: float = 0.0) -> Family:
+def build_family(
+    x: np.ndarray, delta: float, dx: float, rule: str = "partial_area", lattice: str = "square", angle_deg: float = 0.0
+) -> Family:
     """Families within the horizon, found with a KD-tree (O(n log n))."""
     tree = cKDTree(x)
     pairs = tree.query_pairs(search_radius(delta, dx, rule), output_type="ndarray")
@@ -299,8 +300,9 @@ def build_family(x: np.ndarray, delta: float, dx: float, rule: str = "partial_ar
     return _to_csr(len(x), i[keep], j[keep], beta[keep])
 
 
-def brute_force_family(x: np.ndarray, delta: float, dx: float, rule: str = "partial_area",
-                       lattice: str = "square", angle_deg: float = 0.0) -> Family:
+def brute_force_family(
+    x: np.ndarray, delta: float, dx: float, rule: str = "partial_area", lattice: str = "square", angle_deg: float = 0.0
+) -> Family:
     """All-pairs reference implementation of :func:`build_family` (tests only)."""
     n = len(x)
     i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")

@@ -129,8 +129,7 @@ def pair_weights(st: Stencil, h: float, delta: float, pair: str) -> np.ndarray:
     return w if pair == "rotation" else w * r / delta
 
 
-def stiffness_parts(st: Stencil, h: float, pair: str = "rotation", delta: float = 1.0
-                    ) -> tuple[np.ndarray, np.ndarray]:
+def stiffness_parts(st: Stencil, h: float, pair: str = "rotation", delta: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """Quadratic-form matrices M_n, M_t (3x3) with W = 1/2 e^T (c_n M_n + k_t M_t) e,
     e = (eps11, eps22, eps12), for an interior particle (linearised energy). The
     bond-pair part is S0 S2 - S1^2 of the bond rotations (``pair`` rotation) or of the
@@ -146,16 +145,18 @@ def stiffness_parts(st: Stencil, h: float, pair: str = "rotation", delta: float 
     return Mn, Mt
 
 
-def lattice_constants(c_n: float, k_t: float, st: Stencil, h: float, pair: str = "rotation",
-                      delta: float = 1.0) -> dict:
+def lattice_constants(
+    c_n: float, k_t: float, st: Stencil, h: float, pair: str = "rotation", delta: float = 1.0
+) -> dict:
     """C11, C12, C44 [Pa] of the discrete model on the stencil (exact lattice sums)."""
     Mn, Mt = stiffness_parts(st, h, pair, delta)
     M = c_n * Mn + k_t * Mt
     return {"C11": M[0, 0], "C22": M[1, 1], "C12": M[0, 1], "C44": M[2, 2] / 4.0}
 
 
-def dynamical_matrix(c_n: float, k_t: float, st: Stencil, h: float, k: np.ndarray, pair: str = "rotation",
-                     delta: float = 1.0) -> np.ndarray:
+def dynamical_matrix(
+    c_n: float, k_t: float, st: Stencil, h: float, k: np.ndarray, pair: str = "rotation", delta: float = 1.0
+) -> np.ndarray:
     """Hermitian 2x2 matrices D(k), shape (nk, 2, 2), with W = a^H D a for a Bloch
     wave u_p = a exp(i k.X_p); rho omega^2 = 2 eig(D)."""
     r, v, _, _ = _bond_vectors(st.xi)
@@ -190,8 +191,9 @@ def brillouin_samples(lattice: str, dx: float, n: int = 40) -> np.ndarray:
     return f1.reshape(-1, 1) * b[0] + f2.reshape(-1, 1) * b[1]
 
 
-def min_eigen_ratio(c_n: float, k_t: float, st: Stencil, h: float, ks: np.ndarray, pair: str = "rotation",
-                    delta: float = 1.0) -> float:
+def min_eigen_ratio(
+    c_n: float, k_t: float, st: Stencil, h: float, ks: np.ndarray, pair: str = "rotation", delta: float = 1.0
+) -> float:
     """min over k of lambda_min(D(k)) / max over k of lambda_max(D(k))."""
     ev = np.linalg.eigvalsh(dynamical_matrix(c_n, k_t, st, h, ks, pair, delta))
     return float(ev[:, 0].min() / ev[:, 1].max())
@@ -275,7 +277,9 @@ class Material:
                     raise MaterialError(
                         f"nu = {self.nu:g}: the stretch form of the bond-pair term leaves a bond stiffness "
                         f"factor {coef:.3g} <= 0 on this lattice, so the energy would not be positive. Use a "
-                        f"smaller nu or a larger horizon.", "nu")
+                        f"smaller nu or a larger horizon.",
+                        "nu",
+                    )
 
     def _check(self):
         def bad(key, msg):
@@ -302,8 +306,11 @@ class Material:
             if self.nu is None:
                 self.nu = fixed
             elif abs(self.nu - fixed) > 1e-9:
-                bad("nu", f"standard bond-based PD has a fixed Poisson's ratio nu = {fixed:.4g} in plane "
-                    f"{self.plane}; got {self.nu}. Use model: cbpd for other values.")
+                bad(
+                    "nu",
+                    f"standard bond-based PD has a fixed Poisson's ratio nu = {fixed:.4g} in plane "
+                    f"{self.plane}; got {self.nu}. Use model: cbpd for other values.",
+                )
         if not (isinstance(self.nu, (int, float)) and -1.0 < self.nu < 0.5):
             bad("nu", f"Poisson's ratio must satisfy -1 < nu < 0.5, got {self.nu!r}")
         if (self.G_c is None) == (self.K_Ic is None):
@@ -313,8 +320,11 @@ class Material:
             if v is not None and not (isinstance(v, (int, float)) and v > 0):
                 bad(key, f"must be a positive number in SI units, got {v!r}")
         if self.delta < self.dx * (1 - 1e-9):
-            raise MaterialError(f"horizon delta = {self.delta:g} m is smaller than the spacing dx = "
-                                f"{self.dx:g} m: no bonds. Use horizon.m >= 1 (the paper uses 3).", "delta")
+            raise MaterialError(
+                f"horizon delta = {self.delta:g} m is smaller than the spacing dx = "
+                f"{self.dx:g} m: no bonds. Use horizon.m >= 1 (the paper uses 3).",
+                "delta",
+            )
 
     # ---- lattice-dependent measurements
     def stencil(self) -> Stencil:
@@ -323,8 +333,17 @@ class Material:
     def nu_stable_max(self, n_k: int = 40) -> float:
         """Largest nu for which the periodic lattice is stable (Bloch-wave scan), with this
         material's ``pair_term`` (0.4999: stable up to the scan's end)."""
-        return nu_stable_max(self.lattice, self.dx, self.delta, self.family_rule, self.plane,
-                             self.calibration, self.thickness, n_k, self.pair_term)
+        return nu_stable_max(
+            self.lattice,
+            self.dx,
+            self.delta,
+            self.family_rule,
+            self.plane,
+            self.calibration,
+            self.thickness,
+            n_k,
+            self.pair_term,
+        )
 
     def effective(self) -> dict:
         """Effective E [Pa], nu and shear anisotropy measured on the lattice."""
@@ -349,9 +368,17 @@ class Material:
     def bloch_dt(self, n_k: int = 40) -> float:
         """Exact central-difference stability limit of the periodic lattice [s]."""
         st = self.stencil()
-        ev = np.linalg.eigvalsh(dynamical_matrix(self.c_n, self.k_t, st, self.thickness,
-                                                 brillouin_samples(self.lattice, self.dx, n_k), self.pair,
-                                                 self.delta))
+        ev = np.linalg.eigvalsh(
+            dynamical_matrix(
+                self.c_n,
+                self.k_t,
+                st,
+                self.thickness,
+                brillouin_samples(self.lattice, self.dx, n_k),
+                self.pair,
+                self.delta,
+            )
+        )
         return math.sqrt(2 * self.rho / float(ev[:, 1].max()))
 
     @property
@@ -367,8 +394,9 @@ class Material:
         return d
 
 
-def calibrate(lam: float, mu: float, h: float, delta: float, calibration: str, pair_term: str = "auto",
-              st: Stencil | None = None) -> tuple[float, float, str]:
+def calibrate(
+    lam: float, mu: float, h: float, delta: float, calibration: str, pair_term: str = "auto", st: Stencil | None = None
+) -> tuple[float, float, str]:
     """(c_n [J/m^7], k_t [J/m^9], pair form) for 2D Lame constants lam', mu [Pa].
 
     ``continuum``: the corrected closed forms, rotation form
@@ -377,6 +405,7 @@ def calibrate(lam: float, mu: float, h: float, delta: float, calibration: str, p
     S0 is 2/3 of the rotation form's). ``lattice``: C11 and C12 of an interior particle of
     the stencil ``st`` exact. ``pair_term`` auto takes the stretch form where the rotation
     form's k_t is negative."""
+
     def solve(pair):
         if calibration == "continuum":
             c_n = 12.0 * (lam + mu) / (math.pi * h * delta**3)
@@ -393,8 +422,9 @@ def calibrate(lam: float, mu: float, h: float, delta: float, calibration: str, p
     return c_n, k_t, "rotation"
 
 
-def nu_stable_max(lattice, dx, delta, rule, plane, calibration="continuum", h=1.0, n_k=40,
-                  pair_term="rotation") -> float:
+def nu_stable_max(
+    lattice, dx, delta, rule, plane, calibration="continuum", h=1.0, n_k=40, pair_term="rotation"
+) -> float:
     """Bisection on nu for the onset of a negative eigenvalue of D(k) (0.4999 where the
     whole range up to it is stable)."""
     st = Stencil.build(lattice, dx, delta, rule)

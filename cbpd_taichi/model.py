@@ -160,32 +160,59 @@ def build_specimen(scene: dict) -> Specimen:
     mat = scene["material"]
     h = float(mat["thickness"])
     material = Material(
-        E=mat["E"], nu=mat.get("nu"), rho=mat["rho"], thickness=h, delta=delta, dx=dx, lattice=kind,
-        family_rule=rule, plane=mat.get("plane", "strain"), G_c=mat.get("G_c"), K_Ic=mat.get("K_Ic"),
-        model=mat.get("model", "cbpd"), calibration=mat.get("calibration", "lattice"),
-        critical_energy=mat.get("critical_energy", "corrected"), tension_only=mat.get("tension_only", False),
-        pair_term=mat.get("pair_term", "auto"), bond_energy=mat.get("bond_energy", "released"),
+        E=mat["E"],
+        nu=mat.get("nu"),
+        rho=mat["rho"],
+        thickness=h,
+        delta=delta,
+        dx=dx,
+        lattice=kind,
+        family_rule=rule,
+        plane=mat.get("plane", "strain"),
+        G_c=mat.get("G_c"),
+        K_Ic=mat.get("K_Ic"),
+        model=mat.get("model", "cbpd"),
+        calibration=mat.get("calibration", "lattice"),
+        critical_energy=mat.get("critical_energy", "corrected"),
+        tension_only=mat.get("tension_only", False),
+        pair_term=mat.get("pair_term", "auto"),
+        bond_energy=mat.get("bond_energy", "released"),
     )
     geo = scene["geometry"]
     body = make_geometry(geo["shapes"])
     x = lat.fill(body, kind, dx, angle, lat_spec.get("origin"))
     if len(x) == 0:
-        raise SceneError("geometry: the shapes contain no lattice point; check their sizes against lattice.dx",
-                         "geometry.shapes")
+        raise SceneError(
+            "geometry: the shapes contain no lattice point; check their sizes against lattice.dx", "geometry.shapes"
+        )
     vol = np.full(len(x), lat.cell_area(kind, dx) * h)
     family = lat.build_family(x, delta, dx, rule, kind, angle)
     cracks = [(tuple(c["from"]), tuple(c["to"])) for c in geo.get("cracks", [])]
     cut = lat.crack_cut_mask(x, family, cracks)
     for k, (p0, p1) in enumerate(cracks):
         if not lat.crack_cut_mask(x, family, [(p0, p1)]).any():
-            raise SceneError(f"geometry.cracks[{k}]: the crack from {p0} to {p1} cuts no bond; "
-                             "move it inside the body", f"geometry.cracks[{k}]")
+            raise SceneError(
+                f"geometry.cracks[{k}]: the crack from {p0} to {p1} cuts no bond; move it inside the body",
+                f"geometry.cracks[{k}]",
+            )
 
     n = len(x)
     spec = Specimen(
-        x=x, vol=vol, family=family, material=material, dx=dx, lattice=kind, angle=angle, cut=cut,
-        nofail=np.zeros(n, bool), vgroup=np.full(n, -1, np.int32), vmask=np.zeros((n, 2)),
-        vamp=np.zeros((n, 2)), bgroup=np.full(n, -1, np.int32), bamp=np.zeros((n, 2)), brad=np.zeros(n),
+        x=x,
+        vol=vol,
+        family=family,
+        material=material,
+        dx=dx,
+        lattice=kind,
+        angle=angle,
+        cut=cut,
+        nofail=np.zeros(n, bool),
+        vgroup=np.full(n, -1, np.int32),
+        vmask=np.zeros((n, 2)),
+        vamp=np.zeros((n, 2)),
+        bgroup=np.full(n, -1, np.int32),
+        bamp=np.zeros((n, 2)),
+        brad=np.zeros(n),
         cracks=cracks,
     )
     for k, bc in enumerate(scene.get("boundary", [])):
@@ -218,8 +245,10 @@ def _apply_bc(spec: Specimen, bc: dict, key: str):
         raise SceneError(f"{key}.type: unknown boundary condition {t!r}; use one of {BC_TYPES}", f"{key}.type")
     sel = make_shape(bc["region"], f"{key}.region", inclusive=True).contains(spec.x)
     if not sel.any():
-        raise SceneError(f"{key}.region: selects no particle; enlarge it or check its coordinates [m] "
-                         "against the geometry", f"{key}.region")
+        raise SceneError(
+            f"{key}.region: selects no particle; enlarge it or check its coordinates [m] against the geometry",
+            f"{key}.region",
+        )
     if t == "no_fail":
         spec.nofail |= sel
         return
@@ -229,8 +258,10 @@ def _apply_bc(spec: Specimen, bc: dict, key: str):
     spec.groups.append({**tf, "center": center, "kind": t})
     if t in ("velocity", "fixed"):
         if (spec.vgroup[sel] >= 0).any():
-            raise SceneError(f"{key}.region: overlaps an earlier velocity/fixed condition; "
-                             "each particle may have one", f"{key}.region")
+            raise SceneError(
+                f"{key}.region: overlaps an earlier velocity/fixed condition; each particle may have one",
+                f"{key}.region",
+            )
         comps = bc.get("components", ["x", "y"])
         mask = np.array([float("x" in comps), float("y" in comps)])
         value = np.zeros(2)
@@ -242,8 +273,9 @@ def _apply_bc(spec: Specimen, bc: dict, key: str):
         spec.vamp[sel] = value * mask
     else:  # traction [Pa] over an edge layer of depth `layer` [m], or pressure [Pa]
         if (spec.bgroup[sel] >= 0).any():
-            raise SceneError(f"{key}.region: overlaps an earlier traction/pressure load; "
-                             "each particle may have one", f"{key}.region")
+            raise SceneError(
+                f"{key}.region: overlaps an earlier traction/pressure load; each particle may have one", f"{key}.region"
+            )
         layer = float(bc["layer"]) if "layer" in bc else _layer_depth(spec, sel, bc, t)
         spec.bgroup[sel] = g
         if t == "traction":

@@ -46,8 +46,12 @@ def resolve(name_or_path: str) -> Path:
     p = Path(name_or_path)
     if p.suffix in (".yaml", ".yml") or p.exists():
         if not p.is_file():
-            raise SceneFileError(p, "(file)", "no such scene file.", "check the path, or give a registered name "
-                                 f"({', '.join(available())}).")
+            raise SceneFileError(
+                p,
+                "(file)",
+                "no such scene file.",
+                f"check the path, or give a registered name ({', '.join(available())}).",
+            )
         return p
     scenes = available()
     if name_or_path not in scenes:
@@ -55,7 +59,10 @@ def resolve(name_or_path: str) -> Path:
 
         close = difflib.get_close_matches(name_or_path, list(scenes), 1)
         hint = f"did you mean {close[0]!r}? " if close else ""
-        raise SceneFileError(name_or_path, "(scene)", "unknown scene name.",
-                             f"{hint}Choose one of: {', '.join(scenes)} (python -m cbpd_taichi list), "
-                             "or give a path to a YAML file.")
+        raise SceneFileError(
+            name_or_path,
+            "(scene)",
+            "unknown scene name.",
+            f"{hint}Choose one of: {', '.join(scenes)} (python -m cbpd_taichi list), or give a path to a YAML file.",
+        )
     return scenes[name_or_path]

@@ -57,9 +57,19 @@ import yaml
 from . import __version__
 from .sweep import Sweep, SweepRun, load_sweep, read_csv, run_sweeps
 
-STUDIES = ("notched_beam_readings", "notched_beam_cases", "notched_beam_nu", "notched_beam_delta",
-           "crack_branching_readings", "crack_branching_m", "crack_branching_hex", "cylinder_readings",
-           "cylinder_orientation", "glass_branching", "kalthoff_winkler")
+STUDIES = (
+    "notched_beam_readings",
+    "notched_beam_cases",
+    "notched_beam_nu",
+    "notched_beam_delta",
+    "crack_branching_readings",
+    "crack_branching_m",
+    "crack_branching_hex",
+    "cylinder_readings",
+    "cylinder_orientation",
+    "glass_branching",
+    "kalthoff_winkler",
+)
 BENCHMARKS = ("glass_branching", "kalthoff_winkler")  # not the paper's problems: the field's benchmarks
 
 # name -> (label, unit shown, factor from SI to the shown unit, format)
@@ -190,22 +200,45 @@ def collect(sweep: Sweep, sweep_dir) -> Study:
         row = rows.get(r.label, {"label": r.label, "status": "missing"})
         rd = sweep_dir / r.label
         hist = load_history(rd)
-        vals = {q: _num(row.get(q)) for q in ("t_crack_init", "crack_speed_max", "t_branch", "branch_x",
-                                              "n_fragments", "broken_bond_fraction", "energy_balance_error")}
+        vals = {
+            q: _num(row.get(q))
+            for q in (
+                "t_crack_init",
+                "crack_speed_max",
+                "t_branch",
+                "branch_x",
+                "n_fragments",
+                "broken_bond_fraction",
+                "energy_balance_error",
+            )
+        }
         cr = c_R or _num(row.get("c_R"))  # the study's c_R, else the run's own Rayleigh speed
-        vals["speed_over_c_R"] = vals["crack_speed_max"] / cr if (cr and vals["crack_speed_max"] is not None) \
-            else None
+        vals["speed_over_c_R"] = vals["crack_speed_max"] / cr if (cr and vals["crack_speed_max"] is not None) else None
         vals["t_edge"] = edge_time(hist, rep.get("edge"))
         vals["angle_deg"] = crack_angle(_summary(rd)) if "angle_deg" in quants else None
         ref = dict(r.reference)
         paper = {q: _num(ref.get(q)) for q in QUANTITIES}
         if cr and paper.get("crack_speed_max") is not None:
             paper["speed_over_c_R"] = paper["crack_speed_max"] / cr
-        runs.append(RunResult(label=r.label, status=str(row.get("status")), row=row, run_dir=rd, reference=ref,
-                              note=r.note, values={q: vals.get(q) for q in quants},
-                              paper={q: paper.get(q) for q in quants}))
-    st = Study(name=sweep.name, title=str(rep.get("title", sweep.description or sweep.name)), sweep=sweep,
-               dir=sweep_dir, runs=runs)
+        runs.append(
+            RunResult(
+                label=r.label,
+                status=str(row.get("status")),
+                row=row,
+                run_dir=rd,
+                reference=ref,
+                note=r.note,
+                values={q: vals.get(q) for q in quants},
+                paper={q: paper.get(q) for q in quants},
+            )
+        )
+    st = Study(
+        name=sweep.name,
+        title=str(rep.get("title", sweep.description or sweep.name)),
+        sweep=sweep,
+        dir=sweep_dir,
+        runs=runs,
+    )
     st.trends = [evaluate_trend(t, st) for t in rep.get("trends") or []]
     return st
 
@@ -250,8 +283,10 @@ def check_trend(expect: str, vals, tol=None, value=None) -> bool:
     if expect == "within":
         lo, hi = (float(x) for x in value)
         return all(lo <= x <= hi for x in v)
-    raise ValueError(f"unknown trend type {expect!r}; use increasing, decreasing, nonincreasing, nondecreasing, "
-                     "similar, below, above or within")
+    raise ValueError(
+        f"unknown trend type {expect!r}; use increasing, decreasing, nonincreasing, nondecreasing, "
+        "similar, below, above or within"
+    )
 
 
 def evaluate_trend(t: dict, study: Study) -> dict:
@@ -264,8 +299,13 @@ def evaluate_trend(t: dict, study: Study) -> dict:
     missing = [lab for lab, v in zip(labels, vals, strict=True) if v is None]
     if failed:
         status = "not reproduced"
-        why = ("runs " if len(failed) > 1 else "run ") + ", ".join(failed) + " " + \
-            "/".join(sorted({by[lab].status for lab in failed})) + ": their numbers are not trusted"
+        why = (
+            ("runs " if len(failed) > 1 else "run ")
+            + ", ".join(failed)
+            + " "
+            + "/".join(sorted({by[lab].status for lab in failed}))
+            + ": their numbers are not trusted"
+        )
     elif missing:
         status, why = "not reproduced", f"not measurable: no {q} in " + ", ".join(missing)
     else:
@@ -275,9 +315,19 @@ def evaluate_trend(t: dict, study: Study) -> dict:
     paper_ok = None
     if all(v is not None for v in paper) and len(paper) > 0 and expect not in ("below", "above", "within"):
         paper_ok = check_trend(expect, paper, t.get("tol"), t.get("value"))
-    return {"claim": t["claim"], "quantity": q, "runs": labels, "expect": expect, "tol": t.get("tol"),
-            "value": t.get("value"), "this_code": vals, "paper": paper, "status": status, "why": why,
-            "paper_numbers_agree": paper_ok}
+    return {
+        "claim": t["claim"],
+        "quantity": q,
+        "runs": labels,
+        "expect": expect,
+        "tol": t.get("tol"),
+        "value": t.get("value"),
+        "this_code": vals,
+        "paper": paper,
+        "status": status,
+        "why": why,
+        "paper_numbers_agree": paper_ok,
+    }
 
 
 # ------------------------------------------------------------------------------------------- format
@@ -349,8 +399,12 @@ def fig_crack_speed(study: Study, path: Path):
     for r in study.runs:
         h = load_history(r.run_dir)
         if h and "crack_speed" in h:
-            ax.plot(h["t"] * 1e6, h["crack_speed"], lw=1.2, label=f"{r.label}" + ("" if r.status == "ok" else
-                                                                               f" ({r.status})"))
+            ax.plot(
+                h["t"] * 1e6,
+                h["crack_speed"],
+                lw=1.2,
+                label=f"{r.label}" + ("" if r.status == "ok" else f" ({r.status})"),
+            )
     c_R = _num(study.sweep.report.get("c_R"))
     if c_R:
         ax.axhline(c_R, color="k", ls="--", lw=0.8, label=f"c_R = {c_R:.0f} m/s")
@@ -368,8 +422,12 @@ def fig_crack_speed(study: Study, path: Path):
 def fig_energies(study: Study, path: Path):
     plt = _plt()
     fig, axs = plt.subplots(2, 2, figsize=(9, 6), sharex=True)
-    names = [("kinetic", "kinetic energy"), ("strain", "strain energy"), ("external_work", "external work"),
-             ("dissipated", "dissipated (broken bonds)")]
+    names = [
+        ("kinetic", "kinetic energy"),
+        ("strain", "strain energy"),
+        ("external_work", "external work"),
+        ("dissipated", "dissipated (broken bonds)"),
+    ]
     for ax, (k, title) in zip(axs.ravel(), names, strict=True):
         for r in study.runs:
             h = load_history(r.run_dir)
@@ -401,8 +459,9 @@ def fig_damage(study: Study, path: Path):
             continue
         scene, spec = run_specimen(r.run_dir)
         mag = float(scene["output"].get("magnification", 1.0))
-        panels.append((r, spec.x + mag * st["u"].astype(float), st["damage"].astype(float), float(st["t"]),
-                       (spec.dx, mag)))
+        panels.append(
+            (r, spec.x + mag * st["u"].astype(float), st["damage"].astype(float), float(st["t"]), (spec.dx, mag))
+        )
     xs = [p[1] for p in panels if p[1] is not None]
     if xs:
         allx = np.vstack(xs)
@@ -413,8 +472,13 @@ def fig_damage(study: Study, path: Path):
     ncol = min(n, 4 if aspect > 0.6 else 3)
     nrow = math.ceil(n / ncol)
     w = 4.2
-    fig, axs = plt.subplots(nrow, ncol, figsize=(w * ncol + 1.0, (w * min(aspect, 1.5) + 0.5) * nrow + 0.5),
-                            squeeze=False, layout="constrained")
+    fig, axs = plt.subplots(
+        nrow,
+        ncol,
+        figsize=(w * ncol + 1.0, (w * min(aspect, 1.5) + 0.5) * nrow + 0.5),
+        squeeze=False,
+        layout="constrained",
+    )
     sc = None
     for ax, (r, x, d, t, extra) in zip(axs.ravel(), panels, strict=False):
         ax.set_aspect("equal")
@@ -426,10 +490,15 @@ def fig_damage(study: Study, path: Path):
         dx, mag = extra
         sp = np.ptp(x[:, 0]) or 1.0
         size = max(0.05, (w * 72 * 0.9 * dx / sp) ** 2)
-        sc = ax.scatter(x[:, 0], x[:, 1], c=d, s=size, cmap="jet", vmin=0.0, vmax=1.0, marker="s", linewidths=0,
-                        rasterized=True)
-        ax.set_title(f"{r.label}, t = {t * 1e6:.0f} us" + (f", x{mag:g}" if mag != 1 else "")
-                     + ("" if r.status == "ok" else f" ({r.status})"), fontsize=9)
+        sc = ax.scatter(
+            x[:, 0], x[:, 1], c=d, s=size, cmap="jet", vmin=0.0, vmax=1.0, marker="s", linewidths=0, rasterized=True
+        )
+        ax.set_title(
+            f"{r.label}, t = {t * 1e6:.0f} us"
+            + (f", x{mag:g}" if mag != 1 else "")
+            + ("" if r.status == "ok" else f" ({r.status})"),
+            fontsize=9,
+        )
     for ax in axs.ravel()[n:]:
         ax.axis("off")
     if sc is not None:
@@ -448,8 +517,17 @@ def plate_hole_sweep(quick: bool, extra=()) -> Sweep:
     path = registry.resolve("plate_hole").resolve()
     ov = (PLATE_QUICK if quick else []) + ["output.frames=1"] + list(extra)
     run = SweepRun(label="plate_hole", overrides=ov, set=list(ov), reference={})
-    return Sweep(name="plate_hole", description="plate with a hole (ADR) against FEM", file=path, scene_path=path,
-                 base=[], runs=[run], report={}, quick=quick, raw={})
+    return Sweep(
+        name="plate_hole",
+        description="plate with a hole (ADR) against FEM",
+        file=path,
+        scene_path=path,
+        base=[],
+        runs=[run],
+        report={},
+        quick=quick,
+        raw={},
+    )
 
 
 def fem_check(run_dir, *, h=0.001, order=2, n_profile=201) -> dict:
@@ -481,8 +559,19 @@ def fem_check(run_dir, *, h=0.001, order=2, n_profile=201) -> dict:
     radius = float(hole["radius"]) if hole else None
     mat = scene["material"]
     t0 = time.perf_counter()
-    sol = solve_plate_hole(E=mat["E"], nu=mat["nu"], plane=mat.get("plane", "strain"), width=width, y0=y0, y1=y1,
-                           center=center, radius=radius, u_edge=u_edge, h=h, order=order)
+    sol = solve_plate_hole(
+        E=mat["E"],
+        nu=mat["nu"],
+        plane=mat.get("plane", "strain"),
+        width=width,
+        y0=y0,
+        y1=y1,
+        center=center,
+        radius=radius,
+        u_edge=u_edge,
+        h=h,
+        order=order,
+    )
     fem_s = time.perf_counter() - t0
     margin = spec.material.delta
     mask = (~moved) & (x[:, 1] >= y_lo + margin) & (x[:, 1] <= y_hi - margin)
@@ -499,16 +588,38 @@ def fem_check(run_dir, *, h=0.001, order=2, n_profile=201) -> dict:
     col &= np.abs(x[:, 0] - x[col, 0].min()) < 0.25 * spec.dx
     ir = np.nonzero(row)[0][np.argsort(x[row, 0])]
     ic = np.nonzero(col)[0][np.argsort(x[col, 1])]
-    return {"relative_l2": err, "relative_l2_all": err_all, "margin_m": margin, "y_plate": [y_lo, y_hi],
-            "u_edge": u_edge, "fem_h": sol.h, "fem_dofs": sol.n_dofs, "fem_order": order, "fem_s": fem_s,
-            "target": FEM_TARGET, "pass": bool(err["ux"] <= FEM_TARGET and err["uy"] <= FEM_TARGET),
-            "profiles": prof, "pd_row": {"x": x[ir, 0], "y": float(x[ir[0], 1]) if ir.size else None,
-                                         "ux": u[ir, 0], "uy": u[ir, 1],
-                                         "fem": sol.evaluate(x[ir]) if ir.size else np.zeros((0, 2))},
-            "pd_col": {"y": x[ic, 1], "x": float(x[ic[0], 0]) if ic.size else None, "ux": u[ic, 0], "uy": u[ic, 1],
-                       "fem": sol.evaluate(x[ic]) if ic.size else np.zeros((0, 2))},
-            "center": center, "n_particles": int(spec.n), "dx": spec.dx,
-            "adr_steps": int(scene["time"].get("adr_steps", 0))}
+    return {
+        "relative_l2": err,
+        "relative_l2_all": err_all,
+        "margin_m": margin,
+        "y_plate": [y_lo, y_hi],
+        "u_edge": u_edge,
+        "fem_h": sol.h,
+        "fem_dofs": sol.n_dofs,
+        "fem_order": order,
+        "fem_s": fem_s,
+        "target": FEM_TARGET,
+        "pass": bool(err["ux"] <= FEM_TARGET and err["uy"] <= FEM_TARGET),
+        "profiles": prof,
+        "pd_row": {
+            "x": x[ir, 0],
+            "y": float(x[ir[0], 1]) if ir.size else None,
+            "ux": u[ir, 0],
+            "uy": u[ir, 1],
+            "fem": sol.evaluate(x[ir]) if ir.size else np.zeros((0, 2)),
+        },
+        "pd_col": {
+            "y": x[ic, 1],
+            "x": float(x[ic[0], 0]) if ic.size else None,
+            "ux": u[ic, 0],
+            "uy": u[ic, 1],
+            "fem": sol.evaluate(x[ic]) if ic.size else np.zeros((0, 2)),
+        },
+        "center": center,
+        "n_particles": int(spec.n),
+        "dx": spec.dx,
+        "adr_steps": int(scene["time"].get("adr_steps", 0)),
+    }
 
 
 def _fem_profile_axis(ax, prof: dict, pd: dict, along: str, across: str, comp: int):
@@ -520,10 +631,16 @@ def _fem_profile_axis(ax, prof: dict, pd: dict, along: str, across: str, comp: i
     ax.plot(prof[along] * 1e3, prof["uy"] * 1e6, "C1-", lw=1.2, label="FEM u_y on the axis")
     if len(pd[along]):
         name = "xy"[comp]
-        ax.plot(pd[along] * 1e3, pd["fem"][:, comp] * 1e6, f"C{comp}:", lw=1.0,
-                label=f"FEM u_{name} at {across} = {pd[across] * 1e3:.2f} mm")
-        ax.plot(pd[along] * 1e3, pd["ux"] * 1e6, "C0o", ms=2.5,
-                label=f"PD u_x, {line} {across} = {pd[across] * 1e3:.2f} mm")
+        ax.plot(
+            pd[along] * 1e3,
+            pd["fem"][:, comp] * 1e6,
+            f"C{comp}:",
+            lw=1.0,
+            label=f"FEM u_{name} at {across} = {pd[across] * 1e3:.2f} mm",
+        )
+        ax.plot(
+            pd[along] * 1e3, pd["ux"] * 1e6, "C0o", ms=2.5, label=f"PD u_x, {line} {across} = {pd[across] * 1e3:.2f} mm"
+        )
         ax.plot(pd[along] * 1e3, pd["uy"] * 1e6, "C1s", ms=2.5, label=f"PD u_y, same {line}")
     ax.set_xlabel(f"{along} [mm]")
     ax.grid(alpha=0.3)
@@ -539,8 +656,10 @@ def fig_fem(fem: dict, path: Path):
     _fem_profile_axis(axs[1], fem["profiles"]["vertical"], fem["pd_col"], "y", "x", 0)
     axs[1].set_title(f"vertical axis x = {fem['center'][0] * 1e3:.1f} mm")
     e = fem["relative_l2"]
-    fig.suptitle(f"Plate with a hole: PD (ADR) vs FEM (P{fem['fem_order']}); relative L2 away from the loaded "
-                 f"edges u_x {e['ux']:.2%}, u_y {e['uy']:.2%}")
+    fig.suptitle(
+        f"Plate with a hole: PD (ADR) vs FEM (P{fem['fem_order']}); relative L2 away from the loaded "
+        f"edges u_x {e['ux']:.2%}, u_y {e['uy']:.2%}"
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -598,9 +717,11 @@ def _rel(p, base) -> str:
 def _study_md(st: Study, figs: dict, quick: bool, base=".") -> str:
     rep = st.sweep.report
     out = [f"## {st.title}", ""]
-    out.append(f"Sweep `{st.sweep.file.name}` on scene `{st.sweep.scene_path.name}`, {len(st.runs)} runs"
-               + (" (reused from an earlier run of this script)" if st.reused else "")
-               + f"; results in `{_rel(st.dir, base)}/`.")
+    out.append(
+        f"Sweep `{st.sweep.file.name}` on scene `{st.sweep.scene_path.name}`, {len(st.runs)} runs"
+        + (" (reused from an earlier run of this script)" if st.reused else "")
+        + f"; results in `{_rel(st.dir, base)}/`."
+    )
     if rep.get("c_R"):
         out.append(f"Crack speeds are also given over the paper's Rayleigh speed c_R = {rep['c_R']:.0f} m/s.")
     edge = rep.get("edge")
@@ -618,8 +739,15 @@ def _study_md(st: Study, figs: dict, quick: bool, base=".") -> str:
             status = "" if r.status == "ok" else f" **({r.status})**"
             for q in quants:
                 code, paper = r.values.get(q), r.paper.get(q)
-                rows.append([f"{r.label}{status}" if first else "", QUANTITIES[q][0], fmt_q(q, paper),
-                             fmt_q(q, code), _fmt_ratio(ratio(code, paper))])
+                rows.append(
+                    [
+                        f"{r.label}{status}" if first else "",
+                        QUANTITIES[q][0],
+                        fmt_q(q, paper),
+                        fmt_q(q, code),
+                        _fmt_ratio(ratio(code, paper)),
+                    ]
+                )
                 first = False
         out.append(_md_table(["run", "quantity", ref_label, "this code", "ratio"], rows))
     notes = [f"* `{r.label}`: {r.note}" for r in st.runs if r.note]
@@ -638,15 +766,26 @@ def _study_md(st: Study, figs: dict, quick: bool, base=".") -> str:
         out.append(_md_table(["claim", "runs", ref_label, "this code", "verdict"], trows))
     if figs:
         out += [""]
-        for key, caption in (("speed", "crack speed against time"), ("energies", "energies against time"),
-                             ("damage", "damage at the last saved state")):
+        for key, caption in (
+            ("speed", "crack speed against time"),
+            ("energies", "energies against time"),
+            ("damage", "damage at the last saved state"),
+        ):
             if key in figs:
                 out.append(f"![{st.name} {caption}](figures/{figs[key].name})")
         out.append("")
     setup = _header_comment(st.sweep.file)
     if setup:
-        out += ["", "<details><summary>Set-up and the paper's values (sweep file header)</summary>", "", "```text",
-                setup, "```", "", "</details>"]
+        out += [
+            "",
+            "<details><summary>Set-up and the paper's values (sweep file header)</summary>",
+            "",
+            "```text",
+            setup,
+            "```",
+            "",
+            "</details>",
+        ]
     out.append("")
     return "\n".join(out)
 
@@ -686,13 +825,17 @@ def _disagreements(studies) -> list:
                     continue
                 code = r.values.get(q)
                 if code is None:
-                    out.append(f"{st.name} / {r.label}: {QUANTITIES[q][0]}: paper {fmt_q(q, paper)}, "
-                               f"not observed here{'' if r.status == 'ok' else f' (run {r.status})'}")
+                    out.append(
+                        f"{st.name} / {r.label}: {QUANTITIES[q][0]}: paper {fmt_q(q, paper)}, "
+                        f"not observed here{'' if r.status == 'ok' else f' (run {r.status})'}"
+                    )
                     continue
                 rt = ratio(code, paper)
                 if rt is not None and not (AGREE[0] <= rt <= AGREE[1]):
-                    out.append(f"{st.name} / {r.label}: {QUANTITIES[q][0]}: paper {fmt_q(q, paper)}, this code "
-                               f"{fmt_q(q, code)} (ratio {rt:.2f})")
+                    out.append(
+                        f"{st.name} / {r.label}: {QUANTITIES[q][0]}: paper {fmt_q(q, paper)}, this code "
+                        f"{fmt_q(q, code)} (ratio {rt:.2f})"
+                    )
         for t in st.trends:
             if t["status"] != "reproduced":
                 out.append(f"{st.name}: trend not reproduced: {t['claim']}" + (f" ({t['why']})" if t["why"] else ""))
@@ -718,23 +861,41 @@ def duplicates(sweeps) -> dict:
     return out
 
 
-def write_report(out_dir, studies, fem, *, quick, elapsed_s, run_s, figures, fem_fig=None, plate_dir=None,
-                 copies=None) -> Path:
+def write_report(
+    out_dir, studies, fem, *, quick, elapsed_s, run_s, figures, fem_fig=None, plate_dir=None, copies=None
+) -> Path:
     out_dir = Path(out_dir)
     lines = ["# Reproduction of Zhou et al. (2017), conjugated-bond peridynamics", ""]
-    mode = ("**quick mode**: coarse lattices and short runs, a smoke test of the pipeline; its numbers are "
-            "not a reproduction of the paper" if quick else "full mode: the paper's resolutions")
+    mode = (
+        "**quick mode**: coarse lattices and short runs, a smoke test of the pipeline; its numbers are "
+        "not a reproduction of the paper"
+        if quick
+        else "full mode: the paper's resolutions"
+    )
     copies = copies or {}
-    reused_s = sum(_num(r.row.get("wall_time_s")) or 0.0 for st in studies if st.reused for r in st.runs
-                   if (st.name, r.label) not in copies)
-    lines += [f"Generated {time.strftime('%Y-%m-%d %H:%M:%S')} by cbpd_taichi {__version__} "
-              f"(`tools/reproduce_paper.py`), {mode}.", "",
-              f"**The whole reproduction took {_hms(elapsed_s)}** of wall time on {os.cpu_count()} CPU core(s) "
-              f"({platform.processor() or platform.machine()}, Python {platform.python_version()}); "
-              f"of that, {_hms(run_s)} running simulations in parallel worker processes"
-              + (f". Some results were reused from an earlier invocation (see Timing); their runs took "
-                 f"{_hms(reused_s)} in all (sum of run wall times)" if reused_s else "")
-              + ".", ""]
+    reused_s = sum(
+        _num(r.row.get("wall_time_s")) or 0.0
+        for st in studies
+        if st.reused
+        for r in st.runs
+        if (st.name, r.label) not in copies
+    )
+    lines += [
+        f"Generated {time.strftime('%Y-%m-%d %H:%M:%S')} by cbpd_taichi {__version__} "
+        f"(`tools/reproduce_paper.py`), {mode}.",
+        "",
+        f"**The whole reproduction took {_hms(elapsed_s)}** of wall time on {os.cpu_count()} CPU core(s) "
+        f"({platform.processor() or platform.machine()}, Python {platform.python_version()}); "
+        f"of that, {_hms(run_s)} running simulations in parallel worker processes"
+        + (
+            f". Some results were reused from an earlier invocation (see Timing); their runs took "
+            f"{_hms(reused_s)} in all (sum of run wall times)"
+            if reused_s
+            else ""
+        )
+        + ".",
+        "",
+    ]
     # summary
     lines += ["## Summary", ""]
     srows = []
@@ -749,47 +910,104 @@ def write_report(out_dir, studies, fem, *, quick, elapsed_s, run_s, figures, fem
         lrt = [ratio(r.values.get(q), p) for r in st.runs if r.label == lit for q, p in r.paper.items()]
         lrt = [x for x in lrt if x is not None]
         lagree = sum(AGREE[0] <= x <= AGREE[1] for x in lrt)
-        srows.append([st.title, f"{n_ok}/{len(st.runs)}", f"{agree}/{len(rts)}" if rts else "–",
-                      f"{lagree}/{len(lrt)}" if lrt else "–", f"{n_rep}/{len(st.trends)}" if st.trends else "–"])
+        srows.append(
+            [
+                st.title,
+                f"{n_ok}/{len(st.runs)}",
+                f"{agree}/{len(rts)}" if rts else "–",
+                f"{lagree}/{len(lrt)}" if lrt else "–",
+                f"{n_rep}/{len(st.trends)}" if st.trends else "–",
+            ]
+        )
     if fem is not None:
         e = fem["relative_l2"]
-        srows.append(["Plate with a hole vs FEM (Sec. 4)", "1/1", "–", "–",
-                      f"u_x {e['ux']:.2%}, u_y {e['uy']:.2%} (target <= {FEM_TARGET:.0%}: "
-                      f"{'met' if fem['pass'] else 'not met'})"])
-    lines.append(_md_table(["study", "runs ok", f"reference values within {AGREE[0]:.2f}-{AGREE[1]:.2f} x "
-                            "(default runs)", "same, paper-literal run", "trends reproduced (default runs)"], srows))
-    lines += ["", "Default runs: the shipped scenes (the 2D critical energy, so G_effective = G_c; the branching "
-              "load a step; the beam run to 1.0 ms). The *readings* studies set each default beside the paper's "
-              "formulas as printed (paper-literal: Eq. 41, the Eq. 49 ramp, the printed toughness) and the other "
-              "choices the paper leaves open; only their default run is judged in this table and in the list of "
-              "disagreements. The last two studies are not the paper's: the field's standard benchmarks, against "
-              "the literature.", ""]
+        srows.append(
+            [
+                "Plate with a hole vs FEM (Sec. 4)",
+                "1/1",
+                "–",
+                "–",
+                f"u_x {e['ux']:.2%}, u_y {e['uy']:.2%} (target <= {FEM_TARGET:.0%}: "
+                f"{'met' if fem['pass'] else 'not met'})",
+            ]
+        )
+    lines.append(
+        _md_table(
+            [
+                "study",
+                "runs ok",
+                f"reference values within {AGREE[0]:.2f}-{AGREE[1]:.2f} x (default runs)",
+                "same, paper-literal run",
+                "trends reproduced (default runs)",
+            ],
+            srows,
+        )
+    )
+    lines += [
+        "",
+        "Default runs: the shipped scenes (the 2D critical energy, so G_effective = G_c; the branching "
+        "load a step; the beam run to 1.0 ms). The *readings* studies set each default beside the paper's "
+        "formulas as printed (paper-literal: Eq. 41, the Eq. 49 ramp, the printed toughness) and the other "
+        "choices the paper leaves open; only their default run is judged in this table and in the list of "
+        "disagreements. The last two studies are not the paper's: the field's standard benchmarks, against "
+        "the literature.",
+        "",
+    ]
     # FEM
     if fem is not None:
         e, ea = fem["relative_l2"], fem["relative_l2_all"]
-        lines += ["## Plate with a hole against FEM (Sec. 4, Figs. 7-8)", "",
-                  f"PD: scene `plate_hole` ({fem['n_particles']} particles, dx = {fem['dx'] * 1e3:g} mm, "
-                  f"{fem['adr_steps']} ADR steps), run folder `{_rel(plate_dir, out_dir)}/`. "
-                  f"FEM: scikit-fem P{fem['fem_order']} on a graded O-grid "
-                  f"(h_max = {fem['fem_h'] * 1e3:.2f} mm, {fem['fem_dofs']} dofs, {fem['fem_s']:.1f} s), the same "
-                  f"E, nu, plane strain, with the PD loading rows' mean height and displacement "
-                  f"(u_edge = {fem['u_edge']:.4e} m) as its edge conditions.", "",
-                  _md_table(["component", f"relative L2, >= one horizon ({fem['margin_m'] * 1e3:.2f} mm) from the "
-                             "loaded edges", "all plate particles", "target", "verdict"],
-                            [["u_x", f"{e['ux']:.2%}", f"{ea['ux']:.2%}", f"<= {FEM_TARGET:.0%}",
-                              "met" if e["ux"] <= FEM_TARGET else "**not met**"],
-                             ["u_y", f"{e['uy']:.2%}", f"{ea['uy']:.2%}", f"<= {FEM_TARGET:.0%}",
-                              "met" if e["uy"] <= FEM_TARGET else "**not met**"],
-                             ["u", f"{e['u']:.2%}", f"{ea['u']:.2%}", "", ""]]),
-                  "", f"Compared particles: {e['n']} (away from the edges), {ea['n']} (all).", ""]
+        lines += [
+            "## Plate with a hole against FEM (Sec. 4, Figs. 7-8)",
+            "",
+            f"PD: scene `plate_hole` ({fem['n_particles']} particles, dx = {fem['dx'] * 1e3:g} mm, "
+            f"{fem['adr_steps']} ADR steps), run folder `{_rel(plate_dir, out_dir)}/`. "
+            f"FEM: scikit-fem P{fem['fem_order']} on a graded O-grid "
+            f"(h_max = {fem['fem_h'] * 1e3:.2f} mm, {fem['fem_dofs']} dofs, {fem['fem_s']:.1f} s), the same "
+            f"E, nu, plane strain, with the PD loading rows' mean height and displacement "
+            f"(u_edge = {fem['u_edge']:.4e} m) as its edge conditions.",
+            "",
+            _md_table(
+                [
+                    "component",
+                    f"relative L2, >= one horizon ({fem['margin_m'] * 1e3:.2f} mm) from the loaded edges",
+                    "all plate particles",
+                    "target",
+                    "verdict",
+                ],
+                [
+                    [
+                        "u_x",
+                        f"{e['ux']:.2%}",
+                        f"{ea['ux']:.2%}",
+                        f"<= {FEM_TARGET:.0%}",
+                        "met" if e["ux"] <= FEM_TARGET else "**not met**",
+                    ],
+                    [
+                        "u_y",
+                        f"{e['uy']:.2%}",
+                        f"{ea['uy']:.2%}",
+                        f"<= {FEM_TARGET:.0%}",
+                        "met" if e["uy"] <= FEM_TARGET else "**not met**",
+                    ],
+                    ["u", f"{e['u']:.2%}", f"{ea['u']:.2%}", "", ""],
+                ],
+            ),
+            "",
+            f"Compared particles: {e['n']} (away from the edges), {ea['n']} (all).",
+            "",
+        ]
         if fem_fig is not None:
             lines += [f"![plate with a hole, PD vs FEM](figures/{fem_fig.name})", ""]
     bench_head = False
     for st in studies:
         if st.name in BENCHMARKS and not bench_head:
-            lines += ["## Benchmarks: the field's standard tests (not the paper's problems)", "",
-                      "Scenes `glass_branching` (Ha & Bobaru 2010) and `kalthoff_winkler` (Kalthoff & Winkler 1988), "
-                      "with the literature's values; their headers give the sources and the choices.", ""]
+            lines += [
+                "## Benchmarks: the field's standard tests (not the paper's problems)",
+                "",
+                "Scenes `glass_branching` (Ha & Bobaru 2010) and `kalthoff_winkler` (Kalthoff & Winkler 1988), "
+                "with the literature's values; their headers give the sources and the choices.",
+                "",
+            ]
             bench_head = True
         lines.append(_study_md(st, figures.get(st.name, {}), quick, out_dir))
     # disagreements
@@ -798,12 +1016,18 @@ def write_report(out_dir, studies, fem, *, quick, elapsed_s, run_s, figures, fem
     if fem is not None and not fem["pass"]:
         dis.append(f"plate with a hole: FEM error above {FEM_TARGET:.0%}")
     if quick:
-        lines += ["This is a quick run: lattices 2-8 times coarser than the paper's and shortened time steps "
-                  "make its numbers meaningless as a reproduction; the list below only shows what the pipeline "
-                  "measures.", ""]
+        lines += [
+            "This is a quick run: lattices 2-8 times coarser than the paper's and shortened time steps "
+            "make its numbers meaningless as a reproduction; the list below only shows what the pipeline "
+            "measures.",
+            "",
+        ]
     if dis:
-        lines += [f"Measured disagreements (a paper value outside {AGREE[0]:.2f}-{AGREE[1]:.2f} x, not observed, "
-                  "or a trend not reproduced):", ""]
+        lines += [
+            f"Measured disagreements (a paper value outside {AGREE[0]:.2f}-{AGREE[1]:.2f} x, not observed, "
+            "or a trend not reproduced):",
+            "",
+        ]
         lines += [f"* {d}" for d in dis]
     else:
         lines.append("No measured disagreement beyond the tolerance.")
@@ -814,19 +1038,42 @@ def write_report(out_dir, studies, fem, *, quick, elapsed_s, run_s, figures, fem
     for st in studies:
         ws = [_num(r.row.get("wall_time_s")) for r in st.runs if (st.name, r.label) not in copies]
         ws = [w for w in ws if w is not None]
-        trows.append([st.name, len(st.runs), sum(_num(r.row.get("n_particles")) or 0 for r in st.runs),
-                      f"{sum(ws):.1f} s", "reused" if st.reused else "run now"])
+        trows.append(
+            [
+                st.name,
+                len(st.runs),
+                sum(_num(r.row.get("n_particles")) or 0 for r in st.runs),
+                f"{sum(ws):.1f} s",
+                "reused" if st.reused else "run now",
+            ]
+        )
     if fem is not None:
-        trows.append(["plate_hole (+ FEM)", 1, fem["n_particles"], f"{fem.get('run_wall_s') or 0.0:.1f} s "
-                      f"(+ FEM {fem['fem_s']:.1f} s)", "reused" if fem.get("reused") else "run now"])
-    lines.append(_md_table(["study", "runs", "particles (all runs)", "simulation wall time (sum of runs)",
-                            "this time"], trows))
+        trows.append(
+            [
+                "plate_hole (+ FEM)",
+                1,
+                fem["n_particles"],
+                f"{fem.get('run_wall_s') or 0.0:.1f} s (+ FEM {fem['fem_s']:.1f} s)",
+                "reused" if fem.get("reused") else "run now",
+            ]
+        )
+    lines.append(
+        _md_table(["study", "runs", "particles (all runs)", "simulation wall time (sum of runs)", "this time"], trows)
+    )
     if copies:
-        lines += ["", f"{len(copies)} runs are the same simulation as a run of another study and were copied from "
-                  "it, not run again (their time is not in the sums): "
-                  + ", ".join(f"{a}/{b} = {c}/{d}" for (a, b), (c, d) in copies.items()) + "."]
-    lines += ["", f"Total wall time of this reproduction: {elapsed_s:.1f} s ({_hms(elapsed_s)}); runs execute in "
-              "parallel worker processes, so the sum of run times can exceed it.", ""]
+        lines += [
+            "",
+            f"{len(copies)} runs are the same simulation as a run of another study and were copied from "
+            "it, not run again (their time is not in the sums): "
+            + ", ".join(f"{a}/{b} = {c}/{d}" for (a, b), (c, d) in copies.items())
+            + ".",
+        ]
+    lines += [
+        "",
+        f"Total wall time of this reproduction: {elapsed_s:.1f} s ({_hms(elapsed_s)}); runs execute in "
+        "parallel worker processes, so the sum of run times can exceed it.",
+        "",
+    ]
     path = out_dir / "report.md"
     path.write_text("\n".join(lines) + "\n")
     return path
@@ -934,8 +1181,20 @@ def run_deduplicated(items, *, workers, scheduler=None, quiet=False):
             print(f"sweep {sw.name}: copied {', '.join(names)}", flush=True)
 
 
-def reproduce(out_dir="out/reproduction", *, workers=None, quick=False, studies=None, plate_hole=True, fem_h=None,
-              plate_extra=(), rerun=False, scheduler=None, figures=True, quiet=False) -> Path:
+def reproduce(
+    out_dir="out/reproduction",
+    *,
+    workers=None,
+    quick=False,
+    studies=None,
+    plate_hole=True,
+    fem_h=None,
+    plate_extra=(),
+    rerun=False,
+    scheduler=None,
+    figures=True,
+    quiet=False,
+) -> Path:
     """Run (or reuse) the studies and the FEM check and write ``out_dir/report.md``; returns its path.
 
     ``studies``: sweep names of :data:`STUDIES` or paths of sweep files (default: all six).
@@ -991,8 +1250,10 @@ def reproduce(out_dir="out/reproduction", *, workers=None, quick=False, studies=
             fem = fem_check(plate_dir / "plate_hole", h=fem_h or (0.002 if quick else 0.001))
             fem["run_wall_s"] = _num(rows[0].get("wall_time_s"))
             fem["reused"] = plate_reused
-            say(f"plate with a hole vs FEM: relative L2 u_x {fem['relative_l2']['ux']:.2%}, "
-                f"u_y {fem['relative_l2']['uy']:.2%} (target <= {FEM_TARGET:.0%})")
+            say(
+                f"plate with a hole vs FEM: relative L2 u_x {fem['relative_l2']['ux']:.2%}, "
+                f"u_y {fem['relative_l2']['uy']:.2%} (target <= {FEM_TARGET:.0%})"
+            )
             if figures:
                 fem_fig = fig_fem(fem, fig_dir / "plate_hole_fem.png")
         else:
@@ -1006,18 +1267,48 @@ def reproduce(out_dir="out/reproduction", *, workers=None, quick=False, studies=
             f["damage"] = fig_damage(st, fig_dir / f"{st.name}_damage.png")
             figs[st.name] = f
     elapsed = time.perf_counter() - t_start
-    path = write_report(out_dir, results, fem, quick=quick, elapsed_s=elapsed, run_s=run_s, figures=figs,
-                        fem_fig=fem_fig, plate_dir=plate_dir / "plate_hole" if plate is not None else None,
-                        copies=duplicates(sweeps))
-    doc = {"quick": quick, "elapsed_s": elapsed, "simulation_s": run_s, "cpu_count": os.cpu_count(),
-           "studies": [{"name": st.name, "title": st.title, "reused": st.reused, "dir": st.dir,
-                        "runs": [{"label": r.label, "status": r.status, "this_code": r.values, "paper": r.paper,
-                                  "ratio": {q: ratio(r.values.get(q), r.paper.get(q)) for q in r.values},
-                                  "wall_time_s": r.row.get("wall_time_s")} for r in st.runs],
-                        "trends": st.trends,
-                        "figures": {k: v.name for k, v in figs.get(st.name, {}).items()}} for st in results],
-           "fem": None if fem is None else {k: v for k, v in fem.items() if k not in ("profiles", "pd_row", "pd_col")},
-           "fem_figure": None if fem_fig is None else fem_fig.name}
+    path = write_report(
+        out_dir,
+        results,
+        fem,
+        quick=quick,
+        elapsed_s=elapsed,
+        run_s=run_s,
+        figures=figs,
+        fem_fig=fem_fig,
+        plate_dir=plate_dir / "plate_hole" if plate is not None else None,
+        copies=duplicates(sweeps),
+    )
+    doc = {
+        "quick": quick,
+        "elapsed_s": elapsed,
+        "simulation_s": run_s,
+        "cpu_count": os.cpu_count(),
+        "studies": [
+            {
+                "name": st.name,
+                "title": st.title,
+                "reused": st.reused,
+                "dir": st.dir,
+                "runs": [
+                    {
+                        "label": r.label,
+                        "status": r.status,
+                        "this_code": r.values,
+                        "paper": r.paper,
+                        "ratio": {q: ratio(r.values.get(q), r.paper.get(q)) for q in r.values},
+                        "wall_time_s": r.row.get("wall_time_s"),
+                    }
+                    for r in st.runs
+                ],
+                "trends": st.trends,
+                "figures": {k: v.name for k, v in figs.get(st.name, {}).items()},
+            }
+            for st in results
+        ],
+        "fem": None if fem is None else {k: v for k, v in fem.items() if k not in ("profiles", "pd_row", "pd_col")},
+        "fem_figure": None if fem_fig is None else fem_fig.name,
+    }
     (out_dir / "report.json").write_text(json.dumps(_jsonable(doc), indent=2) + "\n")
     say(f"wrote {path} ({elapsed:.1f} s)")
     return path
@@ -1029,16 +1320,25 @@ def main(argv=None) -> int:
 
     from .schema import SceneFileError
 
-    ap = argparse.ArgumentParser(prog="tools/reproduce_paper.py",
-                                 description="Reproduce Zhou et al. 2017: run the paper's studies as sweeps, check "
-                                             "the plate with a hole against FEM, write DIR/report.md.")
+    ap = argparse.ArgumentParser(
+        prog="tools/reproduce_paper.py",
+        description="Reproduce Zhou et al. 2017: run the paper's studies as sweeps, check "
+        "the plate with a hole against FEM, write DIR/report.md.",
+    )
     ap.add_argument("--out", default="out/reproduction", help="output folder (default out/reproduction)")
     ap.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
     ap.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on a Dask cluster instead")
-    ap.add_argument("--quick", action="store_true",
-                    help="coarse lattices and short runs: a smoke test of the pipeline (about a minute on 2 cores)")
-    ap.add_argument("--study", action="append", metavar="NAME|PATH",
-                    help=f"only these studies (repeatable; default all: {', '.join(STUDIES)})")
+    ap.add_argument(
+        "--quick",
+        action="store_true",
+        help="coarse lattices and short runs: a smoke test of the pipeline (about a minute on 2 cores)",
+    )
+    ap.add_argument(
+        "--study",
+        action="append",
+        metavar="NAME|PATH",
+        help=f"only these studies (repeatable; default all: {', '.join(STUDIES)})",
+    )
     ap.add_argument("--no-fem", action="store_true", help="skip the plate with a hole and its FEM check")
     ap.add_argument("--fem-h", type=float, default=None, help="FEM element size [m] (default 1 mm, quick 2 mm)")
     ap.add_argument("--rerun", action="store_true", help="run every sweep again, even where sweep.csv exists")
@@ -1046,9 +1346,18 @@ def main(argv=None) -> int:
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
     try:
-        reproduce(args.out, workers=args.workers, quick=args.quick, studies=args.study, plate_hole=not args.no_fem,
-                  fem_h=args.fem_h, rerun=args.rerun, scheduler=args.scheduler, figures=not args.no_figures,
-                  quiet=args.quiet)
+        reproduce(
+            args.out,
+            workers=args.workers,
+            quick=args.quick,
+            studies=args.study,
+            plate_hole=not args.no_fem,
+            fem_h=args.fem_h,
+            rerun=args.rerun,
+            scheduler=args.scheduler,
+            figures=not args.no_figures,
+            quiet=args.quiet,
+        )
     except SceneFileError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -43,8 +43,15 @@ from .model import SceneError, build_specimen  # noqa: F401  (SceneError re-expo
 from .simulation import choose_dt
 
 HISTORY_COLUMNS = [
-    ("t", "s"), ("kinetic", "J"), ("strain", "J"), ("external_work", "J"), ("dissipated", "J"),
-    ("broken_bonds", "-"), ("crack_tip_x", "m"), ("crack_tip_y", "m"), ("crack_length", "m"),
+    ("t", "s"),
+    ("kinetic", "J"),
+    ("strain", "J"),
+    ("external_work", "J"),
+    ("dissipated", "J"),
+    ("broken_bonds", "-"),
+    ("crack_tip_x", "m"),
+    ("crack_tip_y", "m"),
+    ("crack_length", "m"),
     ("crack_speed", "m/s"),
 ]
 
@@ -90,8 +97,10 @@ def make_run_dir(out: str | None, name: str, force: bool) -> Path:
     else:
         path = Path(out)
         if path.exists() and any(path.iterdir()) and not force:
-            raise RunError(f"--out {path}: the folder exists and is not empty; nothing was written. "
-                           "Choose another --out, or add --force to overwrite its run files.")
+            raise RunError(
+                f"--out {path}: the folder exists and is not empty; nothing was written. "
+                "Choose another --out, or add --force to overwrite its run files."
+            )
     path.mkdir(parents=True, exist_ok=True)
     return path
 
@@ -99,8 +108,12 @@ def make_run_dir(out: str | None, name: str, force: bool) -> Path:
 def versions() -> dict:
     import taichi as ti
 
-    return {"cbpd_taichi": __version__, "taichi": ".".join(map(str, ti.__version__)), "numpy": np.__version__,
-            "python": platform.python_version()}
+    return {
+        "cbpd_taichi": __version__,
+        "taichi": ".".join(map(str, ti.__version__)),
+        "numpy": np.__version__,
+        "python": platform.python_version(),
+    }
 
 
 def _to_plain(o):
@@ -116,9 +129,13 @@ def _to_plain(o):
 def save_state(path: Path, solver, damage: np.ndarray) -> dict:
     """Compact state for re-rendering: float32 displacement [m], velocity [m/s],
     strain-energy density [J/m^3] and damage; returns the arrays as saved."""
-    state = {"t": np.float64(solver.t), "u": solver.displacements().astype(np.float32),
-             "v": solver.velocities().astype(np.float32),
-             "W": solver.strain_energy_density().astype(np.float32), "damage": damage.astype(np.float32)}
+    state = {
+        "t": np.float64(solver.t),
+        "u": solver.displacements().astype(np.float32),
+        "v": solver.velocities().astype(np.float32),
+        "W": solver.strain_energy_density().astype(np.float32),
+        "damage": damage.astype(np.float32),
+    }
     np.savez_compressed(path, **state)
     return state
 
@@ -194,9 +211,22 @@ class Runner:
     After :meth:`run`, ``signal_received`` is the signal number that stopped it or None.
     """
 
-    def __init__(self, scene: dict, run_dir: Path, *, spec=None, dt=None, dt_stable=None, quiet=False,
-                 progress=True, render=None, arch="cpu", precision="f64", checkpoint_every=None,
-                 handle_signals=False):
+    def __init__(
+        self,
+        scene: dict,
+        run_dir: Path,
+        *,
+        spec=None,
+        dt=None,
+        dt_stable=None,
+        quiet=False,
+        progress=True,
+        render=None,
+        arch="cpu",
+        precision="f64",
+        checkpoint_every=None,
+        handle_signals=False,
+    ):
         self.scene = scene
         self.dir = Path(run_dir)
         if spec is None:
@@ -262,8 +292,11 @@ class Runner:
             for stale in (ckpt.NAME, ckpt.NAME + ".tmp"):  # of an earlier run in a --force folder
                 (self.dir / stale).unlink(missing_ok=True)
             (self.dir / "config.yaml").write_text(
-                "# fully resolved scene (SI units), written by cbpd_taichi " + __version__ + "\n"
-                + yaml.safe_dump(_to_plain(sc), sort_keys=False))
+                "# fully resolved scene (SI units), written by cbpd_taichi "
+                + __version__
+                + "\n"
+                + yaml.safe_dump(_to_plain(sc), sort_keys=False)
+            )
         t0 = time.perf_counter()
         self.solver = solver = Solver(spec, self.dt)
         adr = sc["time"].get("solver") == "adr"
@@ -285,10 +318,21 @@ class Runner:
         self.damage_threshold = an.get("damage_threshold")
         if self.damage_threshold is None:
             self.damage_threshold = default_damage_threshold(spec.lattice, spec.dx, delta, spec.material.family_rule)
-        tracker = CrackTracker(spec.x, rows, fam.col, damage0, origins=origins, directions=directions,
-                               segments=spec.cracks, dx=spec.dx, delta=delta, threshold=self.damage_threshold,
-                               speed_window=an.get("speed_window"), init_length=an.get("init_length"),
-                               branch_gap=an.get("branch_gap"))
+        tracker = CrackTracker(
+            spec.x,
+            rows,
+            fam.col,
+            damage0,
+            origins=origins,
+            directions=directions,
+            segments=spec.cracks,
+            dx=spec.dx,
+            delta=delta,
+            threshold=self.damage_threshold,
+            speed_window=an.get("speed_window"),
+            init_length=an.get("init_length"),
+            branch_gap=an.get("branch_gap"),
+        )
         self.tracker = tracker
         (self.dir / "states").mkdir(exist_ok=True)
         hist_path = self.dir / "history.csv"
@@ -315,8 +359,10 @@ class Runner:
             try:
                 solver.set_state(ckpt.split(arrays, "solver"))
             except (KeyError, ValueError) as e:
-                raise ckpt.CheckpointError(f"{self.dir / ckpt.NAME}: the solver state does not fit this scene "
-                                           f"({type(e).__name__}: {e}); it was not loaded.") from None
+                raise ckpt.CheckpointError(
+                    f"{self.dir / ckpt.NAME}: the solver state does not fit this scene "
+                    f"({type(e).__name__}: {e}); it was not loaded."
+                ) from None
             self._restore_tracker(tracker, ckpt.split(arrays, "tracker"), meta["tracker"])
             self.step, self.frame = int(meta["step"]), int(meta["frame"])
             self.rows_written = int(meta["rows_written"])
@@ -325,7 +371,8 @@ class Runner:
             self.e_initial = float(meta["e_initial"])
             compile_prev = meta.get("compile_and_first_chunk_s")
             self.resumed_from = list(meta.get("resumed_from", [])) + [
-                {"step": self.step, "t": solver.t, "reason": meta.get("reason")}]
+                {"step": self.step, "t": solver.t, "reason": meta.get("reason")}
+            ]
             truncate_history(hist_path, int(meta["history_bytes"]), self.rows_written)
             hist_f = open(hist_path, "a", newline="")
             writer = csv.writer(hist_f)
@@ -337,10 +384,20 @@ class Runner:
             self.energy_rows.append((solver.t, e["kinetic"], e["strain"], e["external_work"], e["dissipated"]))
             c = tracker.update(solver.t, damage)
             last = {**e, **c}
-            writer.writerow([solver.t, e["kinetic"], e["strain"], e["external_work"], e["dissipated"],
-                             e["broken_bonds"], c["crack_tip_x"] if c["crack_tip_x"] is not None else "",
-                             c["crack_tip_y"] if c["crack_tip_y"] is not None else "", c["crack_length"],
-                             c["crack_speed"]])
+            writer.writerow(
+                [
+                    solver.t,
+                    e["kinetic"],
+                    e["strain"],
+                    e["external_work"],
+                    e["dissipated"],
+                    e["broken_bonds"],
+                    c["crack_tip_x"] if c["crack_tip_x"] is not None else "",
+                    c["crack_tip_y"] if c["crack_tip_y"] is not None else "",
+                    c["crack_length"],
+                    c["crack_speed"],
+                ]
+            )
             self.rows_written += 1
             hist_f.flush()  # rows appear as they are computed (no fsync: a checkpoint fsyncs)
             return e
@@ -399,8 +456,9 @@ class Runner:
                 if pb:
                     el = time.perf_counter() - t0
                     tl = f"t = {solver.t:9.1f} s (ADR)" if adr else f"t = {solver.t * 1e6:9.2f} us"
-                    pb.update(task, completed=solver.t,
-                              description=f"{tl}  {solver.n_steps / max(el, 1e-9):7.0f} steps/s")
+                    pb.update(
+                        task, completed=solver.t, description=f"{tl}  {solver.n_steps / max(el, 1e-9):7.0f} steps/s"
+                    )
         if status == "ok" and not adr:
             err = balance_error(solver.energies())
             tol = float(an.get("energy_tolerance", ENERGY_TOLERANCE))
@@ -414,15 +472,18 @@ class Runner:
             name = signal.Signals(sig.signum).name
             save("interrupted")
             self.signal_latency_s = time.perf_counter() - sig.received_at
-            message = (f"interrupted by {name} at t = {solver.t:.6g} s (step {self.step} of {n_steps}); "
-                       f"the state is in {self.checkpoint_path}. Resume with: {resume_command(self.dir)}")
+            message = (
+                f"interrupted by {name} at t = {solver.t:.6g} s (step {self.step} of {n_steps}); "
+                f"the state is in {self.checkpoint_path}. Resume with: {resume_command(self.dir)}"
+            )
         elif status == "diverged":
             save("diverged")
             message += f" The diverged state is in {self.checkpoint_path} (for inspection; it cannot be resumed)."
         hist_f.close()
         wall = self.wall_before + time.perf_counter() - t0
-        summary = self.summarise(status, wall, tracker, damage, last, adr,
-                                 compile_prev if compile_prev is not None else compile_done)
+        summary = self.summarise(
+            status, wall, tracker, damage, last, adr, compile_prev if compile_prev is not None else compile_done
+        )
         if message:
             summary["message"] = message
         if status in ("interrupted", "diverged"):
@@ -448,12 +509,16 @@ class Runner:
             return None
         e_in = max(abs(w), self.e_initial, energy_floor)
         if ke + se > RUNAWAY * e_in:
-            return (f"runaway energy at t = {self.solver.t:.4g} s: kinetic + strain = {ke + se:.4g} J, "
-                    f"{(ke + se) / e_in:.3g} x the energy put in ({e_in:.4g} J)")
+            return (
+                f"runaway energy at t = {self.solver.t:.4g} s: kinetic + strain = {ke + se:.4g} J, "
+                f"{(ke + se) / e_in:.3g} x the energy put in ({e_in:.4g} J)"
+            )
         if ke + se + diss > CREATED * e_in:
-            return (f"energy created at t = {self.solver.t:.4g} s: kinetic + strain + dissipated = "
-                    f"{ke + se + diss:.4g} J is {(ke + se + diss) / e_in:.3g} x the energy put in "
-                    f"({e_in:.4g} J; limit {CREATED:g} x)")
+            return (
+                f"energy created at t = {self.solver.t:.4g} s: kinetic + strain + dissipated = "
+                f"{ke + se + diss:.4g} J is {(ke + se + diss) / e_in:.3g} x the energy put in "
+                f"({e_in:.4g} J; limit {CREATED:g} x)"
+            )
         return None
 
     def divergence_message(self, why: str) -> str:
@@ -464,8 +529,10 @@ class Runner:
         if self.scene["time"].get("solver") == "adr":
             ratio = 0.0  # ADR's fictitious step is made stable by its fictitious density
         if ratio > 1:
-            causes.append(f"the time step: dt = {dt:.4g} s is {ratio:.3g} x the stable step {dts:.4g} s "
-                          "(drop time.dt and use time.safety <= 1, or give a smaller time.dt)")
+            causes.append(
+                f"the time step: dt = {dt:.4g} s is {ratio:.3g} x the stable step {dts:.4g} s "
+                "(drop time.dt and use time.safety <= 1, or give a smaller time.dt)"
+            )
         nu_txt = f"Poisson's ratio nu = {mat.nu:g}"
         if mat.model == "cbpd" and mat.k_t < 0 and mat.pair == "rotation":
             try:
@@ -487,7 +554,7 @@ class Runner:
                 causes.append(f"the time step (dt = {dt:.4g} s, {ratio:.2f} x the stable step {dts:.4g} s)")
         else:
             causes += [nu_txt, load]
-        return (f"the run diverged: {why}. Likely causes, most likely first: " + "; ".join(causes) + ".")
+        return f"the run diverged: {why}. Likely causes, most likely first: " + "; ".join(causes) + "."
 
     def energy_error_message(self, err, tol) -> str:
         """Why a completed run's energy balance does not close: the likely causes, read from
@@ -499,20 +566,28 @@ class Runner:
         if len(rows) and (rows[:, 2].min() < 0 or np.any(np.diff(rows[:, 4]) < -1e-9 * np.abs(rows[:, 4]).max())):
             what = "negative strain energy" if rows[:, 2].min() < 0 else "a dissipated energy that decreases"
             if mat.model == "cbpd" and mat.k_t < 0 and mat.pair == "rotation":
-                causes.append(f"an unstable material: the history shows {what}; the rotation form of the bond-pair "
-                              f"term with k_t < 0 (nu = {mat.nu:g}) has negative energy on damaged families. Fix: "
-                              "material.pair_term: auto")
+                causes.append(
+                    f"an unstable material: the history shows {what}; the rotation form of the bond-pair "
+                    f"term with k_t < 0 (nu = {mat.nu:g}) has negative energy on damaged families. Fix: "
+                    "material.pair_term: auto"
+                )
             else:
                 causes.append(f"an unstable step: the history shows {what}")
         ratio = self.dt / self.dt_stable if self.dt_stable else float("nan")
-        causes.append(f"the time step: dt = {self.dt:.4g} s is {ratio:.2f} x the stable step; the failure "
-                      "booking and Verlet's energy error are second order in dt (lower time.safety)")
-        causes.append("bonds breaking within a few steps of an impulsive load (a step or impact on a pre-loaded "
-                      "specimen), where the second-order booking of the dissipated energy is least accurate")
+        causes.append(
+            f"the time step: dt = {self.dt:.4g} s is {ratio:.2f} x the stable step; the failure "
+            "booking and Verlet's energy error are second order in dt (lower time.safety)"
+        )
+        causes.append(
+            "bonds breaking within a few steps of an impulsive load (a step or impact on a pre-loaded "
+            "specimen), where the second-order booking of the dissipated energy is least accurate"
+        )
         txt = "not computable" if err is None else f"{100 * err:.3g} %"
-        return (f"the energy balance does not close: error {txt} (kinetic + strain + dissipated - external work, "
-                f"relative), above the tolerance analysis.energy_tolerance = {100 * tol:g} %. The results are "
-                "not trustworthy. Likely causes, most likely first: " + "; ".join(causes) + ".")
+        return (
+            f"the energy balance does not close: error {txt} (kinetic + strain + dissipated - external work, "
+            f"relative), above the tolerance analysis.energy_tolerance = {100 * tol:g} %. The results are "
+            "not trustworthy. Likely causes, most likely first: " + "; ".join(causes) + "."
+        )
 
     # ------------------------------------------------------------------ checkpoints
     def write_checkpoint(self, reason: str, t0: float, compile_done) -> Path:
@@ -525,14 +600,24 @@ class Runner:
         tr_arrays, tr_meta = self.tracker.get_state()
         arrays.update({f"tracker.{k}": v for k, v in tr_arrays.items()})
         meta = {
-            "scene": self.scene["name"], "config_sha256": self.config_sha256, "reason": reason,
-            "arch": self.arch, "precision": self.precision, "versions": versions(),
-            "step": self.step, "frame": self.frame, "rows_written": self.rows_written,
-            "history_bytes": hist_bytes, "render_time_s": self.render_time,
+            "scene": self.scene["name"],
+            "config_sha256": self.config_sha256,
+            "reason": reason,
+            "arch": self.arch,
+            "precision": self.precision,
+            "versions": versions(),
+            "step": self.step,
+            "frame": self.frame,
+            "rows_written": self.rows_written,
+            "history_bytes": hist_bytes,
+            "render_time_s": self.render_time,
             "wall_time_s": self.wall_before + time.perf_counter() - t0,
             "compile_and_first_chunk_s": self._compile_prev if self._compile_prev is not None else compile_done,
-            "e_initial": self.e_initial, "checkpoint_every": self.checkpoint_every,
-            "resumed_from": self.resumed_from, "t": self.solver.t, "n_steps": self.solver.n_steps,
+            "e_initial": self.e_initial,
+            "checkpoint_every": self.checkpoint_every,
+            "resumed_from": self.resumed_from,
+            "t": self.solver.t,
+            "n_steps": self.solver.n_steps,
             "tracker": tr_meta,
         }
         return ckpt.write(self.dir, arrays, meta)
@@ -541,9 +626,11 @@ class Runner:
         try:
             tr.set_state(arrays, meta)
         except (KeyError, ValueError, IndexError) as e:
-            raise ckpt.CheckpointError(f"{self.dir / ckpt.NAME}: the crack tracker state does not fit this scene or "
-                                       f"this version of cbpd_taichi ({type(e).__name__}: {e}); it was not loaded. "
-                                       "Rerun the scene from the start.") from None
+            raise ckpt.CheckpointError(
+                f"{self.dir / ckpt.NAME}: the crack tracker state does not fit this scene or "
+                f"this version of cbpd_taichi ({type(e).__name__}: {e}); it was not loaded. "
+                "Rerun the scene from the start."
+            ) from None
 
     # ------------------------------------------------------------------
     def summarise(self, status, wall, tracker, damage, last, adr, compile_s) -> dict:
@@ -554,18 +641,32 @@ class Runner:
         frag_sizes = None
         if status in ("ok", "energy_error"):
             rows = fam.rows()
-            _, sizes = fragment_labels(spec.n, rows, fam.col, intact, damage, sc["analysis"]["fragment_damage"],
-                                       first_shell(spec.x, rows, fam.col, spec.dx))
+            _, sizes = fragment_labels(
+                spec.n,
+                rows,
+                fam.col,
+                intact,
+                damage,
+                sc["analysis"]["fragment_damage"],
+                first_shell(spec.x, rows, fam.col, spec.dx),
+            )
             frag_sizes = sorted((int(v) for v in sizes if v >= sc["analysis"]["min_fragment"]), reverse=True)
         n_frag = None if frag_sizes is None else len(frag_sizes)
         mat = spec.material
         import taichi as ti
 
         s = {
-            "scene": sc["name"], "status": status,
-            "n_particles": spec.n, "n_bonds": fam.n_bonds // 2,
-            "dt": solver.dt, "dt_stable": self.dt_stable, "n_steps": solver.n_steps, "t_end": solver.t,
-            "wall_time_s": wall, "compile_and_first_chunk_s": compile_s, "render_time_s": self.render_time,
+            "scene": sc["name"],
+            "status": status,
+            "n_particles": spec.n,
+            "n_bonds": fam.n_bonds // 2,
+            "dt": solver.dt,
+            "dt_stable": self.dt_stable,
+            "n_steps": solver.n_steps,
+            "t_end": solver.t,
+            "wall_time_s": wall,
+            "compile_and_first_chunk_s": compile_s,
+            "render_time_s": self.render_time,
             "t_crack_init": tracker.t_init,
             "crack_speed_max": float(max(tracker.speeds)) if tracker.speeds else 0.0,
             "t_branch": tracker.t_branch,
@@ -582,14 +683,29 @@ class Runner:
             "energy": {k: e[k] for k in ("kinetic", "strain", "external_work", "dissipated")},
             "energy_balance_error": None if adr else balance_error(e),
             "energy_tolerance": None if adr else float(sc["analysis"].get("energy_tolerance", ENERGY_TOLERANCE)),
-            "material": {"c_n": spec.material.c_n, "k_t": spec.material.k_t, "w_c": spec.material.w_c,
-                         "G_c": spec.material.Gc, "G_effective": spec.material.G_effective,
-                         "critical_energy": spec.material.critical_energy},
-            "arch": self.arch, "precision": self.precision,
+            "material": {
+                "c_n": spec.material.c_n,
+                "k_t": spec.material.k_t,
+                "w_c": spec.material.w_c,
+                "G_c": spec.material.Gc,
+                "G_effective": spec.material.G_effective,
+                "critical_energy": spec.material.critical_energy,
+            },
+            "arch": self.arch,
+            "precision": self.precision,
             "versions": versions(),
             "config_sha256": self.config_sha256,
-            "units": {"time": "s", "length": "m", "speed": "m/s", "angle": "deg", "energy": "J", "c_n": "J/m^7",
-                      "k_t": "J/m^9", "w_c": "J/m^6", "G_c": "J/m^2"},
+            "units": {
+                "time": "s",
+                "length": "m",
+                "speed": "m/s",
+                "angle": "deg",
+                "energy": "J",
+                "c_n": "J/m^7",
+                "k_t": "J/m^9",
+                "w_c": "J/m^6",
+                "G_c": "J/m^2",
+            },
         }
         if adr:
             r = solver.residual()
@@ -628,9 +744,11 @@ def check_history(path: Path, n_bytes: int, rows: int) -> None:
         head = f.read(n_bytes)
     lines = head.count(b"\n")
     if size < n_bytes or lines != rows + 1 or (n_bytes and not head.endswith(b"\n")):
-        raise RunError(f"{path}: holds {lines - 1 if lines else 0} complete rows in its first {len(head)} bytes, "
-                       f"the checkpoint expects {rows} rows in {n_bytes} bytes; the history does not belong "
-                       "to this checkpoint.")
+        raise RunError(
+            f"{path}: holds {lines - 1 if lines else 0} complete rows in its first {len(head)} bytes, "
+            f"the checkpoint expects {rows} rows in {n_bytes} bytes; the history does not belong "
+            "to this checkpoint."
+        )
 
 
 class _NullBar:
@@ -646,5 +764,12 @@ def _progress(disabled: bool, total: float):
         return _NullBar()
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-    return Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.percentage:>5.1f}%"),
-                    TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(), transient=False)
+    return Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        TextColumn("{task.percentage:>5.1f}%"),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+        transient=False,
+    )

@@ -105,8 +105,16 @@ class Num:
         return f"give a number{(' ' + ' and '.join(rng)) if rng else ''}{unit}."
 
     def _example(self):
-        return {"m": "0.5 mm", "s": "196 us", "Pa": "31.37 GPa", "m/s": "0.065 m/s", "kg/m^3": "2400 kg/m^3",
-                "J/m^2": "3 J/m^2", "Pa m^0.5": "0.8 MPa m^0.5", "deg": "15 deg"}.get(self.unit, self.unit)
+        return {
+            "m": "0.5 mm",
+            "s": "196 us",
+            "Pa": "31.37 GPa",
+            "m/s": "0.065 m/s",
+            "kg/m^3": "2400 kg/m^3",
+            "J/m^2": "3 J/m^2",
+            "Pa m^0.5": "0.8 MPa m^0.5",
+            "deg": "15 deg",
+        }.get(self.unit, self.unit)
 
     def _parse(self, s, key, ctx):
         m = _NUM_UNIT.match(s)
@@ -119,8 +127,11 @@ class Num:
         if unit not in table:
             kinds = [d for d, t in UNITS.items() if unit in t]
             what = f"a unit of {kinds[0]}" if kinds else "an unknown unit"
-            ctx.fail(key, f"{s!r} has {what}, but this value is in {self.unit}",
-                     f"use one of {sorted(table) or [self.unit]}.")
+            ctx.fail(
+                key,
+                f"{s!r} has {what}, but this value is in {self.unit}",
+                f"use one of {sorted(table) or [self.unit]}.",
+            )
         return val * table[unit]
 
 
@@ -155,10 +166,12 @@ class Vec:
 
     def check(self, v, key, ctx):
         if not isinstance(v, (list, tuple)) or (self.n is not None and len(v) != self.n):
-            ctx.fail(key, f"expected a list of {self.n} values, got {v!r}",
-                     f"write [{', '.join(['a'] * (self.n or 2))}].")
-        out = [None if (x is None and self.nullable) else self.item.check(x, f"{key}[{i}]", ctx)
-               for i, x in enumerate(v)]
+            ctx.fail(
+                key, f"expected a list of {self.n} values, got {v!r}", f"write [{', '.join(['a'] * (self.n or 2))}]."
+            )
+        out = [
+            None if (x is None and self.nullable) else self.item.check(x, f"{key}[{i}]", ctx) for i, x in enumerate(v)
+        ]
         if self.increasing and None not in out and not all(a < b for a, b in zip(out, out[1:], strict=False)):
             ctx.fail(key, f"values must increase, got {v!r}", "write [low, high].")
         return out
@@ -208,8 +221,11 @@ class Dict:
             given = [g for g in group if g in out]
             if len(given) != 1:
                 sub = f"{key}.{group[0]}" if key else group[0]
-                ctx.fail(sub, f"give exactly one of {', '.join(group)} (got {len(given)}).",
-                         f"keep one of {', '.join(f'{key}.{g}' for g in group)}.")
+                ctx.fail(
+                    sub,
+                    f"give exactly one of {', '.join(group)} (got {len(given)}).",
+                    f"keep one of {', '.join(f'{key}.{g}' for g in group)}.",
+                )
         return out
 
     def _doc(self, r):
@@ -227,8 +243,11 @@ class Tagged:
 
     def check(self, v, key, ctx):
         if not isinstance(v, dict):
-            ctx.fail(key, f"expected a mapping with '{self.tag}', got {v!r}",
-                     f"add {self.tag}: one of {list(self.variants)}.")
+            ctx.fail(
+                key,
+                f"expected a mapping with '{self.tag}', got {v!r}",
+                f"add {self.tag}: one of {list(self.variants)}.",
+            )
         t = v.get(self.tag, self.default)
         if t is None:
             ctx.fail(f"{key}.{self.tag}", "is missing.", f"add {self.tag}: one of {list(self.variants)}.")
@@ -237,9 +256,12 @@ class Tagged:
         extra = [k for k in v if k != self.tag]
         if isinstance(var, Dict) and not var.fields and extra:  # e.g. a stale t1 after a switch to constant
             dotted = re.sub(r"\[(\d+)\]", r".\1", key)
-            ctx.fail(f"{key}.{extra[0]}", "unknown key.",
-                     f"{self.tag} {t!r} takes no other key: remove {str(extra[0])!r} (on the command line, replace "
-                     f"the whole mapping: --set '{dotted}={{{self.tag}: {t}}}').")
+            ctx.fail(
+                f"{key}.{extra[0]}",
+                "unknown key.",
+                f"{self.tag} {t!r} takes no other key: remove {str(extra[0])!r} (on the command line, replace "
+                f"the whole mapping: --set '{dotted}={{{self.tag}: {t}}}').",
+            )
         out = var.check({k: x for k, x in v.items() if k != self.tag}, key, ctx)
         out[self.tag] = t
         return out
@@ -254,8 +276,10 @@ class FreeDict:
     def check(self, v, key, ctx):
         if not isinstance(v, dict):
             ctx.fail(key, f"expected a mapping, got {v!r}", "write 'name: value' pairs.")
-        return {k: (x if isinstance(x, (list, str)) or x is None else self.item.check(x, f"{key}.{k}", ctx))
-                for k, x in v.items()}
+        return {
+            k: (x if isinstance(x, (list, str)) or x is None else self.item.check(x, f"{key}.{k}", ctx))
+            for k, x in v.items()
+        }
 
 
 # --------------------------------------------------------------------------- the scene schema
@@ -278,61 +302,120 @@ def _shape_variants(with_op: bool):
 
 SHAPE = Tagged(_shape_variants(True), default="rectangle")
 REGION = Tagged(_shape_variants(False), default="rectangle")
-TIME_FN = Tagged({
-    "constant": Dict({}),
-    "ramp": Dict({"t1": Num("s", gt=0)}, required=("t1",)),
-    "linear": Dict({"t1": Num("s", gt=0)}, required=("t1",)),
-    "exp": Dict({"tau": Num("s", gt=0)}, required=("tau",)),
-}, default="constant")
+TIME_FN = Tagged(
+    {
+        "constant": Dict({}),
+        "ramp": Dict({"t1": Num("s", gt=0)}, required=("t1",)),
+        "linear": Dict({"t1": Num("s", gt=0)}, required=("t1",)),
+        "exp": Dict({"tau": Num("s", gt=0)}, required=("tau",)),
+    },
+    default="constant",
+)
 COMPONENTS = ListOf(Str(("x", "y")), min_len=1)
-BC = Tagged({
-    "velocity": Dict({"region": REGION, "value": Num("m/s"), "components": COMPONENTS, "time": TIME_FN},
-                     required=("region", "value", "components")),
-    "fixed": Dict({"region": REGION, "components": COMPONENTS}, required=("region",)),
-    "traction": Dict({"region": REGION, "value": Vec(Num("Pa")), "layer": POS_M, "time": TIME_FN},
-                     required=("region", "value")),
-    "pressure": Dict({"region": REGION, "value": Num("Pa"), "layer": POS_M, "center": POINT, "time": TIME_FN},
-                     required=("region", "value")),
-    "no_fail": Dict({"region": REGION}, required=("region",)),
-})
+BC = Tagged(
+    {
+        "velocity": Dict(
+            {"region": REGION, "value": Num("m/s"), "components": COMPONENTS, "time": TIME_FN},
+            required=("region", "value", "components"),
+        ),
+        "fixed": Dict({"region": REGION, "components": COMPONENTS}, required=("region",)),
+        "traction": Dict(
+            {"region": REGION, "value": Vec(Num("Pa")), "layer": POS_M, "time": TIME_FN}, required=("region", "value")
+        ),
+        "pressure": Dict(
+            {"region": REGION, "value": Num("Pa"), "layer": POS_M, "center": POINT, "time": TIME_FN},
+            required=("region", "value"),
+        ),
+        "no_fail": Dict({"region": REGION}, required=("region",)),
+    }
+)
 FIELDS = ("damage", "energy", "displacement", "ux", "uy", "velocity")
 
 SCENE = Dict(
     {
         "name": Str(),
         "description": Str(),
-        "geometry": Dict({"shapes": ListOf(SHAPE, min_len=1), "cracks": ListOf(Dict({"from": POINT, "to": POINT},
-                                                                                     required=("from", "to")))},
-                         required=("shapes",)),
-        "lattice": Dict({"type": Str(("square", "hex")), "dx": POS_M, "angle": Num("deg"), "origin": POINT},
-                        required=("dx",), defaults={"type": "square", "angle": 0.0}),
-        "horizon": Dict({"m": Num(ge=1.0, le=12.0), "delta": POS_M, "family": Str(("partial_area", "lt", "le"))},
-                        one_of=(("m", "delta"),), defaults={"family": "partial_area"}),
+        "geometry": Dict(
+            {
+                "shapes": ListOf(SHAPE, min_len=1),
+                "cracks": ListOf(Dict({"from": POINT, "to": POINT}, required=("from", "to"))),
+            },
+            required=("shapes",),
+        ),
+        "lattice": Dict(
+            {"type": Str(("square", "hex")), "dx": POS_M, "angle": Num("deg"), "origin": POINT},
+            required=("dx",),
+            defaults={"type": "square", "angle": 0.0},
+        ),
+        "horizon": Dict(
+            {"m": Num(ge=1.0, le=12.0), "delta": POS_M, "family": Str(("partial_area", "lt", "le"))},
+            one_of=(("m", "delta"),),
+            defaults={"family": "partial_area"},
+        ),
         "material": Dict(
-            {"model": Str(("cbpd", "bond_based")), "E": Num("Pa", gt=0), "nu": Num(gt=-1.0, lt=0.5),
-             "rho": Num("kg/m^3", gt=0), "G_c": Num("J/m^2", gt=0), "K_Ic": Num("Pa m^0.5", gt=0),
-             "plane": Str(("strain", "stress")), "thickness": POS_M, "calibration": Str(("lattice", "continuum")),
-             "critical_energy": Str(("corrected", "paper_eq41")), "tension_only": Bool(),
-             "pair_term": Str(("auto", "rotation")), "bond_energy": Str(("released", "eq39"))},
-            required=("E", "rho", "thickness"), one_of=(("G_c", "K_Ic"),),
-            defaults={"model": "cbpd", "plane": "strain", "calibration": "lattice", "critical_energy": "corrected",
-                      "tension_only": False, "pair_term": "auto",
-                      "bond_energy": "released"},
+            {
+                "model": Str(("cbpd", "bond_based")),
+                "E": Num("Pa", gt=0),
+                "nu": Num(gt=-1.0, lt=0.5),
+                "rho": Num("kg/m^3", gt=0),
+                "G_c": Num("J/m^2", gt=0),
+                "K_Ic": Num("Pa m^0.5", gt=0),
+                "plane": Str(("strain", "stress")),
+                "thickness": POS_M,
+                "calibration": Str(("lattice", "continuum")),
+                "critical_energy": Str(("corrected", "paper_eq41")),
+                "tension_only": Bool(),
+                "pair_term": Str(("auto", "rotation")),
+                "bond_energy": Str(("released", "eq39")),
+            },
+            required=("E", "rho", "thickness"),
+            one_of=(("G_c", "K_Ic"),),
+            defaults={
+                "model": "cbpd",
+                "plane": "strain",
+                "calibration": "lattice",
+                "critical_energy": "corrected",
+                "tension_only": False,
+                "pair_term": "auto",
+                "bond_energy": "released",
+            },
         ),
         "boundary": ListOf(BC),
-        "time": Dict({"t_end": Num("s", gt=0), "dt": Num("s", gt=0), "safety": Num(gt=0, le=1),
-                      "allow_unstable_dt": Bool(), "solver": Str(("explicit", "adr")),
-                      "adr_steps": Num(integer=True, gt=0)},
-                     required=("t_end",), defaults={"solver": "explicit"}),
-        "output": Dict({"history_every": Num("s", gt=0), "frames": Num(integer=True, ge=0),
-                        "frame_every": Num("s", gt=0), "fields": ListOf(Str(FIELDS)),
-                        "magnification": Num(gt=0)},
-                       defaults={"frames": 20, "fields": ["damage"], "magnification": 1.0}),
-        "analysis": Dict({"crack_origin": POINT, "damage_threshold": Num(gt=0, le=1),
-                          "speed_window": Num("s", gt=0), "init_length": Num("m", gt=0),
-                          "branch_gap": Num("m", gt=0), "min_fragment": Num(integer=True, ge=1),
-                          "fragment_damage": Num(gt=0, le=1), "energy_tolerance": Num(gt=0, le=1)},
-                         defaults={"min_fragment": 20, "fragment_damage": 0.5}),
+        "time": Dict(
+            {
+                "t_end": Num("s", gt=0),
+                "dt": Num("s", gt=0),
+                "safety": Num(gt=0, le=1),
+                "allow_unstable_dt": Bool(),
+                "solver": Str(("explicit", "adr")),
+                "adr_steps": Num(integer=True, gt=0),
+            },
+            required=("t_end",),
+            defaults={"solver": "explicit"},
+        ),
+        "output": Dict(
+            {
+                "history_every": Num("s", gt=0),
+                "frames": Num(integer=True, ge=0),
+                "frame_every": Num("s", gt=0),
+                "fields": ListOf(Str(FIELDS)),
+                "magnification": Num(gt=0),
+            },
+            defaults={"frames": 20, "fields": ["damage"], "magnification": 1.0},
+        ),
+        "analysis": Dict(
+            {
+                "crack_origin": POINT,
+                "damage_threshold": Num(gt=0, le=1),
+                "speed_window": Num("s", gt=0),
+                "init_length": Num("m", gt=0),
+                "branch_gap": Num("m", gt=0),
+                "min_fragment": Num(integer=True, ge=1),
+                "fragment_damage": Num(gt=0, le=1),
+                "energy_tolerance": Num(gt=0, le=1),
+            },
+            defaults={"min_fragment": 20, "fragment_damage": 0.5},
+        ),
         "reference": FreeDict(Num()),
     },
     required=("name", "geometry", "lattice", "horizon", "material", "time"),
@@ -358,8 +441,11 @@ def validate(raw: dict, file="<scene>") -> dict:
     lat, hz, mat = scene["lattice"], scene["horizon"], scene["material"]
     delta = hz["delta"] if "delta" in hz else hz["m"] * lat["dx"]
     if delta < lat["dx"] * (1 - 1e-9):
-        ctx.fail("horizon.delta", f"delta = {delta:g} m is smaller than lattice.dx = {lat['dx']:g} m: no bonds.",
-                 "use horizon.m >= 1 (the paper uses 3) or a larger horizon.delta.")
+        ctx.fail(
+            "horizon.delta",
+            f"delta = {delta:g} m is smaller than lattice.dx = {lat['dx']:g} m: no bonds.",
+            "use horizon.m >= 1 (the paper uses 3) or a larger horizon.delta.",
+        )
     if mat["model"] == "cbpd" and "nu" not in mat:
         ctx.fail("material.nu", "is missing.", "add material.nu (Poisson's ratio, -1 < nu < 0.5).")
     t = scene["time"]
@@ -393,16 +479,18 @@ def apply_overrides(raw: dict, sets: list[str], file="<scene>") -> dict:
     raw = copy.deepcopy(raw)
     for item in sets:
         if "=" not in item:
-            raise SceneFileError(file, item, "an override needs the form key.path=value",
-                                 "write e.g. --set material.E=50e9.")
+            raise SceneFileError(
+                file, item, "an override needs the form key.path=value", "write e.g. --set material.E=50e9."
+            )
         path, value = item.split("=", 1)
         keys = path.strip().split(".")
         d = raw
         for i, k in enumerate(keys[:-1]):
             if isinstance(d, list):
                 if not k.isdigit() or int(k) >= len(d):
-                    raise SceneFileError(file, ".".join(keys[: i + 1]), f"no list item {k}",
-                                         f"use an index below {len(d)}.")
+                    raise SceneFileError(
+                        file, ".".join(keys[: i + 1]), f"no list item {k}", f"use an index below {len(d)}."
+                    )
                 d = d[int(k)]
             else:
                 d = d.setdefault(k, {})

@@ -32,10 +32,12 @@ def choose_dt(spec: Specimen, time_spec: dict | None) -> tuple[float, float]:
         if not (dt > 0 and math.isfinite(dt)):
             raise TimeStepError(f"time.dt: must be a positive number of seconds, got {dt!r}", "time.dt")
         if dt > dt_stable:
-            msg = (f"time.dt: dt = {dt:.4g} s is above the stable time step {dt_stable:.4g} s "
-                   f"(paper Eq. 47 with the bond-pair term, c_n = {spec.material.c_n:.4g} J/m^7, "
-                   f"k_t = {spec.material.k_t:.4g} J/m^9). Use dt <= {dt_stable:.4g} s, or drop "
-                   f"time.dt and set time.safety (default 0.8)")
+            msg = (
+                f"time.dt: dt = {dt:.4g} s is above the stable time step {dt_stable:.4g} s "
+                f"(paper Eq. 47 with the bond-pair term, c_n = {spec.material.c_n:.4g} J/m^7, "
+                f"k_t = {spec.material.k_t:.4g} J/m^9). Use dt <= {dt_stable:.4g} s, or drop "
+                f"time.dt and set time.safety (default 0.8)"
+            )
             if not time_spec.get("allow_unstable_dt", False):
                 raise TimeStepError(msg + "; time.allow_unstable_dt: true runs it anyway.", "time.dt")
             warnings.warn(msg, stacklevel=2)
@@ -49,8 +51,15 @@ def choose_dt(spec: Specimen, time_spec: dict | None) -> tuple[float, float]:
 class Simulation:
     """A specimen (reference data) and its solver (state)."""
 
-    def __init__(self, spec: Specimen, dt: float, dt_stable: float | None = None, scene: dict | None = None,
-                 *, model: str | None = None):
+    def __init__(
+        self,
+        spec: Specimen,
+        dt: float,
+        dt_stable: float | None = None,
+        scene: dict | None = None,
+        *,
+        model: str | None = None,
+    ):
         self.spec = spec
         self.scene = scene or {}
         self.dt_stable = dt_stable

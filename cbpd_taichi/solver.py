@@ -28,8 +28,6 @@ which is W_i = sum_j w_ij |xi_ij| (c_n/4 + k_t S0_i/(2 delta)) s_ij^2 + |k_t|/2 
 on every family, intact or damaged (README, "The model as implemented").
 """
 
-
-
 import math
 
 import numpy as np
@@ -40,10 +38,20 @@ from .model import TIME_FUNCTIONS, Specimen
 PI = math.pi
 # atan of Cephes (S. L. Moshier, atan.c): |t| reduced to [0, 0.66] by t -> (t - 1)/(t + 1)
 # or -1/t, then a (4, 5) rational function; peak relative error 2.2e-16 in double
-_ATP = (-8.750608600031904122785e-1, -1.615753718733365076637e1, -7.500855792314704667340e1,
-        -1.228866684490136173410e2, -6.485021904942025371773e1)
-_ATQ = (2.485846490142306297962e1, 1.650270098316988542046e2, 4.328810604912902668951e2,
-        4.853903996359136964868e2, 1.945506571482613964425e2)
+_ATP = (
+    -8.750608600031904122785e-1,
+    -1.615753718733365076637e1,
+    -7.500855792314704667340e1,
+    -1.228866684490136173410e2,
+    -6.485021904942025371773e1,
+)
+_ATQ = (
+    2.485846490142306297962e1,
+    1.650270098316988542046e2,
+    4.328810604912902668951e2,
+    4.853903996359136964868e2,
+    1.945506571482613964425e2,
+)
 _T3P8 = 2.41421356237309504880  # tan(3 pi / 8)
 _MOREBITS = 6.123233995736765886130e-17  # pi/2 - PIO2 in double
 
@@ -63,7 +71,8 @@ def _angle(cr, dt):
     p = (((_ATP[0] * z + _ATP[1]) * z + _ATP[2]) * z + _ATP[3]) * z + _ATP[4]
     q = ((((z + _ATQ[0]) * z + _ATQ[1]) * z + _ATQ[2]) * z + _ATQ[3]) * z + _ATQ[4]
     r = ti.select(big, 0.5 * PI, ti.select(mid, 0.25 * PI, 0.0)) + (
-        (x * (z * p / q) + x) + ti.select(big, _MOREBITS, ti.select(mid, 0.5 * _MOREBITS, 0.0)))
+        (x * (z * p / q) + x) + ti.select(big, _MOREBITS, ti.select(mid, 0.5 * _MOREBITS, 0.0))
+    )
     r = ti.select(dt < 0, PI - r, r)
     return ti.select(cr < 0, -r, r)
 
@@ -108,10 +117,12 @@ def _spirv_arch() -> bool:
 def backend_problem(model: str) -> str | None:
     """Why ``model`` cannot run on the started Taichi back end and precision (None: it can)."""
     if model == "cbpd" and _spirv_arch() and ti.lang.impl.get_runtime().default_fp == ti.f64:
-        return ("the O(N) conjugated-bond kernel in f64 on a SPIR-V back end (Vulkan, Metal, OpenGL) gives "
-                "wrong forces with Taichi 1.7 (measured: 7 % off on Mesa's Vulkan, where bond-based PD in f64 "
-                "and the O(N) kernel in f32 agree with the CPU). Fix: --precision f32 on this back end, or "
-                "--arch cuda (or cpu) for f64.")
+        return (
+            "the O(N) conjugated-bond kernel in f64 on a SPIR-V back end (Vulkan, Metal, OpenGL) gives "
+            "wrong forces with Taichi 1.7 (measured: 7 % off on Mesa's Vulkan, where bond-based PD in f64 "
+            "and the O(N) kernel in f32 agree with the CPU). Fix: --precision f32 on this back end, or "
+            "--arch cuda (or cpu) for f64."
+        )
     return None
 
 
@@ -159,8 +170,10 @@ class Solver:
         # the bond-pair term on the bonds' stretches (k_t < 0) instead of their rotations
         self.stretch_pair = self.model == "cbpd" and getattr(mat, "pair", "rotation") == "stretch"
         if self.model == "algorithm1" and getattr(mat, "pair", "rotation") == "stretch":
-            raise ValueError("the Algorithm-1 reference kernel has the rotation form of the bond-pair term only; "
-                             "this material uses the stretch form (k_t < 0). Fix: material.pair_term: rotation.")
+            raise ValueError(
+                "the Algorithm-1 reference kernel has the rotation form of the bond-pair term only; "
+                "this material uses the stretch form (k_t < 0). Fix: material.pair_term: rotation."
+            )
         self.inv_delta = 1.0 / float(mat.delta)
         # share of a bond's pair terms k_t/2 (Q_i + Q_j) in its failure energy: all of them
         # (what its removal releases, so a crack dissipates G_c per area) or half (paper Eq. 39)
@@ -278,7 +291,6 @@ class Solver:
     def _initial_forces(self):
         self.geometry_pass(fail=False)
         self._forces_only()
-
 
     # ------------------------------------------------------------------ helpers
     @ti.func
@@ -806,8 +818,16 @@ class Solver:
             self.acc[p] = (f + self.bext[p]) / self.rho
 
     @ti.kernel
-    def _forces_kick(self, dt: ti.f64, t_new: ti.f64, fail: ti.template(), drift: ti.i32, t_next: ti.f64,
-                     src: ti.template(), dst: ti.template()):
+    def _forces_kick(
+        self,
+        dt: ti.f64,
+        t_new: ti.f64,
+        fail: ti.template(),
+        drift: ti.i32,
+        t_next: ti.f64,
+        src: ti.template(),
+        dst: ti.template(),
+    ):
         """Internal forces of the displacement ``src``, bond failure, external loads at
         t + dt, second half kick; with ``drift``, at once the first half of the next
         step (``_kd`` at t_next = t + 3 dt / 2) into ``dst`` (another buffer: the
@@ -1070,8 +1090,13 @@ class Solver:
         """Kinetic, strain, external work, dissipated [J]; broken bonds (directed/2)."""
         self._current_strain_energy()
         e = self._energies()
-        return {"kinetic": float(e[0]), "strain": float(e[1]), "external_work": float(e[2]),
-                "dissipated": float(e[3]), "broken_bonds": int(round(e[4])) // 2}
+        return {
+            "kinetic": float(e[0]),
+            "strain": float(e[1]),
+            "external_work": float(e[2]),
+            "dissipated": float(e[3]),
+            "broken_bonds": int(round(e[4])) // 2,
+        }
 
     def damage(self) -> np.ndarray:
         self._damage()
@@ -1102,8 +1127,22 @@ class Solver:
         self.v.from_numpy(np.ascontiguousarray(v, dtype=self.v.to_numpy().dtype))
 
     # ------------------------------------------------------------------ checkpoints
-    _STATE_FIELDS = ("u", "v", "acc", "A", "Sp", "state", "W", "work", "diss", "bext", "damage_f",
-                     "lam", "fcur", "fold")
+    _STATE_FIELDS = (
+        "u",
+        "v",
+        "acc",
+        "A",
+        "Sp",
+        "state",
+        "W",
+        "work",
+        "diss",
+        "bext",
+        "damage_f",
+        "lam",
+        "fcur",
+        "fold",
+    )
 
     def get_state(self) -> dict:
         """The complete mutable state as NumPy arrays (exact copies of the fields) and

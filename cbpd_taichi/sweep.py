@@ -62,13 +62,45 @@ LABEL_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._=+-]*$")
 SKIP_SUMMARY_KEYS = ("versions", "units", "paper")
 FLATTEN_KEYS = {"energy": "energy", "material": "mat"}  # summary dict -> column prefix
 # leading summary columns, in this order; any other scalar key follows alphabetically
-SUMMARY_ORDER = ("scene", "n_particles", "n_bonds", "dt", "dt_stable", "n_steps", "t_end", "t_crack_init",
-                 "crack_speed_max", "t_branch", "branch_x", "branch_y", "crack_length_final", "n_fragments",
-                 "broken_bond_fraction", "energy_balance_error", "energy.kinetic", "energy.strain",
-                 "energy.external_work", "energy.dissipated", "wall_time_s", "compile_and_first_chunk_s")
+SUMMARY_ORDER = (
+    "scene",
+    "n_particles",
+    "n_bonds",
+    "dt",
+    "dt_stable",
+    "n_steps",
+    "t_end",
+    "t_crack_init",
+    "crack_speed_max",
+    "t_branch",
+    "branch_x",
+    "branch_y",
+    "crack_length_final",
+    "n_fragments",
+    "broken_bond_fraction",
+    "energy_balance_error",
+    "energy.kinetic",
+    "energy.strain",
+    "energy.external_work",
+    "energy.dissipated",
+    "wall_time_s",
+    "compile_and_first_chunk_s",
+)
 # columns that describe the machine or the timing, not the physics (left out by physical comparisons)
-NON_PHYSICAL = ("wall_time_s", "compile_and_first_chunk_s", "render_time_s", "arch", "arch_detail", "precision",
-                "message", "worker", "checkpoint", "checkpoint_path", "run_dir", "signal_latency_s")
+NON_PHYSICAL = (
+    "wall_time_s",
+    "compile_and_first_chunk_s",
+    "render_time_s",
+    "arch",
+    "arch_detail",
+    "precision",
+    "message",
+    "worker",
+    "checkpoint",
+    "checkpoint_path",
+    "run_dir",
+    "signal_latency_s",
+)
 
 
 class SweepFileError(SceneFileError):
@@ -119,16 +151,24 @@ def _override_list(v, file, key):
     if isinstance(v, str):
         v = [v]
     if not isinstance(v, list):
-        _fail(file, key, f"expected a list of 'key.path=value' strings, got {type(v).__name__} {v!r}",
-              "write e.g. [material.E=50e9, lattice.dx=0.0005].")
+        _fail(
+            file,
+            key,
+            f"expected a list of 'key.path=value' strings, got {type(v).__name__} {v!r}",
+            "write e.g. [material.E=50e9, lattice.dx=0.0005].",
+        )
     out = []
     for i, item in enumerate(v):
         if isinstance(item, dict) and len(item) == 1:  # YAML read `- material.E: 50e9` as a mapping
-            (k, val), = item.items()
+            ((k, val),) = item.items()
             item = f"{k}={_yaml_value(val)}"
         if not isinstance(item, str) or "=" not in item or item.startswith("="):
-            _fail(file, f"{key}[{i}]", f"an override needs the form key.path=value, got {item!r}",
-                  "write e.g. material.E=50e9 (quote it if the value has a ': ').")
+            _fail(
+                file,
+                f"{key}[{i}]",
+                f"an override needs the form key.path=value, got {item!r}",
+                "write e.g. material.E=50e9 (quote it if the value has a ': ').",
+            )
         out.append(item.strip())
     return out
 
@@ -156,8 +196,12 @@ def _sanitise(label: str) -> str:
 
 def _grid_points(grid, file):
     if not isinstance(grid, dict) or not grid:
-        _fail(file, "grid", f"expected a mapping 'key.path: [values...]', got {grid!r}",
-              "write e.g. grid: {material.nu: [0.15, 0.25]}.")
+        _fail(
+            file,
+            "grid",
+            f"expected a mapping 'key.path: [values...]', got {grid!r}",
+            "write e.g. grid: {material.nu: [0.15, 0.25]}.",
+        )
     keys = list(grid)
     for k in keys:
         vals = grid[k]
@@ -179,15 +223,23 @@ def resolve_scene(scene, sweep_file: Path) -> Path:
     from . import registry
 
     if not isinstance(scene, str) or not scene:
-        _fail(sweep_file, "scene", f"expected a scene name or a path, got {scene!r}",
-              f"give one of {', '.join(registry.available())} or a path to a YAML file.")
+        _fail(
+            sweep_file,
+            "scene",
+            f"expected a scene name or a path, got {scene!r}",
+            f"give one of {', '.join(registry.available())} or a path to a YAML file.",
+        )
     p = Path(scene)
     if p.suffix in (".yaml", ".yml") or os.sep in scene or "/" in scene:
         for cand in ((sweep_file.parent / p) if not p.is_absolute() else p, p):
             if cand.is_file():
                 return cand.resolve()
-        _fail(sweep_file, "scene", f"no scene file {scene!r} (looked next to the sweep file and in the "
-              "working folder).", "check the path.")
+        _fail(
+            sweep_file,
+            "scene",
+            f"no scene file {scene!r} (looked next to the sweep file and in the working folder).",
+            "check the path.",
+        )
     try:
         return registry.resolve(scene).resolve()
     except SceneFileError as e:
@@ -240,28 +292,49 @@ def load_sweep(path, *, quick: bool = False, extra=()) -> Sweep:
                     _fail(path, f"{key}.{k}", "unknown key.", f"{hint}Allowed here: {', '.join(RUN_KEYS)}.")
             label = r.get("label")
             if not isinstance(label, str) or not LABEL_RE.match(label):
-                _fail(path, f"{key}.label", f"missing or not a usable folder name: {label!r}.",
-                      "give a label of letters, digits and . _ = + - (starting with a letter or digit).")
+                _fail(
+                    path,
+                    f"{key}.label",
+                    f"missing or not a usable folder name: {label!r}.",
+                    "give a label of letters, digits and . _ = + - (starting with a letter or digit).",
+                )
             ref = r.get("reference") or {}
             if not isinstance(ref, dict):
-                _fail(path, f"{key}.reference", f"expected a mapping of paper values, got {ref!r}",
-                      "write e.g. {t_crack_init: 340e-6}.")
+                _fail(
+                    path,
+                    f"{key}.reference",
+                    f"expected a mapping of paper values, got {ref!r}",
+                    "write e.g. {t_crack_init: 340e-6}.",
+                )
             ref = dict(ref)
             for k, v in ref.items():
                 if isinstance(v, str):  # YAML 1.1 reads 340e-6 (no dot) as a string
                     with contextlib.suppress(ValueError):
                         v = ref[k] = float(v)
                 if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):
-                    _fail(path, f"{key}.reference.{k}", f"expected a number (SI units) or null, got {v!r}",
-                          "write the paper's value in SI units, e.g. 340e-6 for 340 us.")
-            entries.append((label, _override_list(r.get("set"), path, f"{key}.set"), dict(ref),
-                            _override_list(r.get("quick"), path, f"{key}.quick") if quick else [],
-                            str(r.get("note", ""))))
+                    _fail(
+                        path,
+                        f"{key}.reference.{k}",
+                        f"expected a number (SI units) or null, got {v!r}",
+                        "write the paper's value in SI units, e.g. 340e-6 for 340 us.",
+                    )
+            entries.append(
+                (
+                    label,
+                    _override_list(r.get("set"), path, f"{key}.set"),
+                    dict(ref),
+                    _override_list(r.get("quick"), path, f"{key}.quick") if quick else [],
+                    str(r.get("note", "")),
+                )
+            )
     if "grid" in raw:
         pts = _grid_points(raw["grid"], path)
         if entries:
-            entries = [(f"{lab}_{glab}", sets + gsets, ref, q, note)
-                       for (lab, sets, ref, q, note) in entries for (glab, gsets) in pts]
+            entries = [
+                (f"{lab}_{glab}", sets + gsets, ref, q, note)
+                for (lab, sets, ref, q, note) in entries
+                for (glab, gsets) in pts
+            ]
         else:
             entries = [(glab, gsets, {}, [], "") for glab, gsets in pts]
     seen = set()
@@ -270,13 +343,23 @@ def load_sweep(path, *, quick: bool = False, extra=()) -> Sweep:
         if label in seen:
             _fail(path, "runs", f"the label {label!r} is used twice.", "give every run its own label.")
         seen.add(label)
-        out.append(SweepRun(label=label, overrides=base + sets + quick_all + q + extra, set=sets, reference=ref,
-                            note=note))
+        out.append(
+            SweepRun(label=label, overrides=base + sets + quick_all + q + extra, set=sets, reference=ref, note=note)
+        )
     report = raw.get("report") or {}
     if not isinstance(report, dict):
         _fail(path, "report", f"expected a mapping, got {report!r}", "write report: {c_R: 2100, ...}.")
-    return Sweep(name=name, description=str(raw.get("description", "")), file=path.resolve(),
-                 scene_path=scene_path, base=base, runs=out, report=report, quick=quick, raw=raw)
+    return Sweep(
+        name=name,
+        description=str(raw.get("description", "")),
+        file=path.resolve(),
+        scene_path=scene_path,
+        base=base,
+        runs=out,
+        report=report,
+        quick=quick,
+        raw=raw,
+    )
 
 
 # ------------------------------------------------------------------------------------------ validation
@@ -289,8 +372,9 @@ def load_scene(scene_path, overrides, file_label=None):
     try:
         raw = yaml.safe_load(scene_path.read_text())
     except yaml.YAMLError as e:
-        raise SceneFileError(scene_path, "(yaml)", f"not valid YAML: {e}", "fix the syntax at the line shown.") \
-            from None
+        raise SceneFileError(
+            scene_path, "(yaml)", f"not valid YAML: {e}", "fix the syntax at the line shown."
+        ) from None
     raw = schema.apply_overrides(raw, list(overrides), label)
     return schema.validate(raw, label)
 
@@ -309,17 +393,23 @@ def _check_run(sweep: Sweep, run: SweepRun):
         raise SweepFileError(where, e.key, e.problem + _culprit(run, e.key), e.fix) from None
     except (SceneError, MaterialError) as e:
         key = getattr(e, "key", None) or "(scene)"
-        raise SweepFileError(where, key, str(e) + _culprit(run, key),
-                             "change this run's override (or the base scene).") from None
+        raise SweepFileError(
+            where, key, str(e) + _culprit(run, key), "change this run's override (or the base scene)."
+        ) from None
     return scene, spec, dt, dt_stable
 
 
 def _culprit(run: SweepRun, key: str) -> str:
     """' (set by the override ...)' for the last override of ``run`` that touches ``key``."""
     norm = re.sub(r"\[(\d+)\]", r".\1", str(key))
-    hits = [o for o in run.overrides
-            if (k := o.split("=", 1)[0].strip()) == norm or norm.startswith(k + ".") or k.startswith(norm + ".")
-            or k.endswith("." + norm)]
+    hits = [
+        o
+        for o in run.overrides
+        if (k := o.split("=", 1)[0].strip()) == norm
+        or norm.startswith(k + ".")
+        or k.startswith(norm + ".")
+        or k.endswith("." + norm)
+    ]
     return f" (set by the override {hits[-1]!r})" if hits else ""
 
 
@@ -333,8 +423,12 @@ def validate_runs(sweep: Sweep) -> dict:
         try:
             scene, spec, dt, _ = _check_run(sweep, r)
             n_steps = max(1, math.ceil(float(scene["time"]["t_end"]) / dt - 1e-9))
-            info[r.label] = {"n_particles": int(spec.n), "n_bonds": int(spec.family.n_bonds // 2), "dt": float(dt),
-                             "n_steps": int(n_steps)}
+            info[r.label] = {
+                "n_particles": int(spec.n),
+                "n_bonds": int(spec.family.n_bonds // 2),
+                "dt": float(dt),
+                "n_steps": int(n_steps),
+            }
             del spec
         except SweepFileError as e:
             errors.append(e)
@@ -343,8 +437,7 @@ def validate_runs(sweep: Sweep) -> dict:
             raise errors[0]
         e0 = errors[0]
         msg = "\n".join(f"  {e}" for e in errors)
-        raise SweepFileError(sweep.file, "runs", f"{len(errors)} runs are invalid; nothing was run:\n{msg}\n",
-                             e0.fix)
+        raise SweepFileError(sweep.file, "runs", f"{len(errors)} runs are invalid; nothing was run:\n{msg}\n", e0.fix)
     return info
 
 
@@ -381,8 +474,18 @@ def run_one(scene_path, overrides, run_dir, arch="cpu", *, precision="f64", thre
     scene = load_scene(scene_path, overrides, f"{scene_path} (with {len(overrides)} overrides)")
     spec, dt, dt_stable = run_mod.prepare(scene)
     _ensure_taichi(arch, precision, threads)
-    r = run_mod.Runner(scene, Path(run_dir), spec=spec, dt=dt, dt_stable=dt_stable, quiet=True, progress=False,
-                       render=None, arch=arch, precision=precision)
+    r = run_mod.Runner(
+        scene,
+        Path(run_dir),
+        spec=spec,
+        dt=dt,
+        dt_stable=dt_stable,
+        quiet=True,
+        progress=False,
+        render=None,
+        arch=arch,
+        precision=precision,
+    )
     s = r.run()
     s["worker"] = os.getpid()
     return s
@@ -435,8 +538,9 @@ def csv_rows(sweep: Sweep, results: dict) -> tuple[list, list]:
     lead = [k for k in SUMMARY_ORDER if k in keys]
     rest = sorted(keys - set(lead))
     scols = lead + rest
-    cols = ["label", "status"] + [c for c in ocols if c not in ("label", "status")] + \
-        [c for c in scols if c not in ocols]
+    cols = (
+        ["label", "status"] + [c for c in ocols if c not in ("label", "status")] + [c for c in scols if c not in ocols]
+    )
     rows = []
     for r in sweep.runs:
         row = {"label": r.label, "status": flat[r.label].get("status", "missing"), **_override_values(r)}
@@ -493,10 +597,12 @@ def progress_line(k, n, label, s, width=12) -> str:
     if st not in ("ok", "diverged", "energy_error"):
         return f"[{k}/{n}] {label:<{width}} {st:<8} {s.get('message', '')}"
     frag = s.get("n_fragments")
-    return (f"[{k}/{n}] {label:<{width}} {st:<8} {s.get('wall_time_s', float('nan')):7.1f} s  "
-            f"{s.get('n_particles', 0):6d} particles  init {_fmt_us(s.get('t_crack_init'))}  "
-            f"v_max {s.get('crack_speed_max', 0.0):6.0f} m/s  branch {_fmt_us(s.get('t_branch'))}  "
-            f"fragments {'-' if frag is None else frag}")
+    return (
+        f"[{k}/{n}] {label:<{width}} {st:<8} {s.get('wall_time_s', float('nan')):7.1f} s  "
+        f"{s.get('n_particles', 0):6d} particles  init {_fmt_us(s.get('t_crack_init'))}  "
+        f"v_max {s.get('crack_speed_max', 0.0):6.0f} m/s  branch {_fmt_us(s.get('t_branch'))}  "
+        f"fragments {'-' if frag is None else frag}"
+    )
 
 
 def _check_out(out_dir: Path, sweep: Sweep, force: bool):
@@ -505,14 +611,23 @@ def _check_out(out_dir: Path, sweep: Sweep, force: bool):
         raise SweepFileError(out_dir, "--out", "exists and is not a folder; nothing was run.", "choose another --out.")
     if out_dir.exists() and any(out_dir.iterdir()):
         if not force:
-            raise SweepFileError(out_dir, "--out", "the folder exists and is not empty; nothing was run.",
-                                 "choose another --out, or add --force to overwrite the sweep's run folders.")
+            raise SweepFileError(
+                out_dir,
+                "--out",
+                "the folder exists and is not empty; nothing was run.",
+                "choose another --out, or add --force to overwrite the sweep's run folders.",
+            )
         for r in sweep.runs:
             d = out_dir / r.label
-            if d.exists() and not (d.is_dir() and ((d / "config.yaml").exists() or (d / "summary.json").exists()
-                                                   or not any(d.iterdir()))):
-                raise SweepFileError(d, "--force", "exists and is not a run folder; it was left alone and "
-                                     "nothing was run.", "move it away or choose another --out.")
+            if d.exists() and not (
+                d.is_dir() and ((d / "config.yaml").exists() or (d / "summary.json").exists() or not any(d.iterdir()))
+            ):
+                raise SweepFileError(
+                    d,
+                    "--force",
+                    "exists and is not a run folder; it was left alone and nothing was run.",
+                    "move it away or choose another --out.",
+                )
 
 
 def _prepare_out(out_dir: Path, sweep: Sweep):
@@ -528,17 +643,37 @@ def _prepare_out(out_dir: Path, sweep: Sweep):
 
 
 def _record(out_dir, sweep, info):
-    doc = {"name": sweep.name, "file": str(sweep.file), "scene": str(sweep.scene_path), "quick": sweep.quick,
-           "started": time.strftime("%Y-%m-%d %H:%M:%S"),
-           "runs": [{"label": r.label, "overrides": r.overrides, "reference": r.reference,
-                     **info[r.label]} for r in sweep.runs],
-           "report": sweep.report}
-    (out_dir / "sweep.yaml").write_text("# the sweep as run, written by cbpd_taichi.sweep\n"
-                                        + yaml.safe_dump(doc, sort_keys=False))
+    doc = {
+        "name": sweep.name,
+        "file": str(sweep.file),
+        "scene": str(sweep.scene_path),
+        "quick": sweep.quick,
+        "started": time.strftime("%Y-%m-%d %H:%M:%S"),
+        "runs": [
+            {"label": r.label, "overrides": r.overrides, "reference": r.reference, **info[r.label]} for r in sweep.runs
+        ],
+        "report": sweep.report,
+    }
+    (out_dir / "sweep.yaml").write_text(
+        "# the sweep as run, written by cbpd_taichi.sweep\n" + yaml.safe_dump(doc, sort_keys=False)
+    )
 
 
-def run_sweep(sweep_file, out_dir, workers=1, scheduler=None, quiet=False, *, force=False, quick=False, extra=(),
-              arch="cpu", precision="f64", threads=None, max_runs_per_worker=None) -> Path:
+def run_sweep(
+    sweep_file,
+    out_dir,
+    workers=1,
+    scheduler=None,
+    quiet=False,
+    *,
+    force=False,
+    quick=False,
+    extra=(),
+    arch="cpu",
+    precision="f64",
+    threads=None,
+    max_runs_per_worker=None,
+) -> Path:
     """Run every run of ``sweep_file`` (a path or a loaded :class:`Sweep`) into ``out_dir``;
     returns the path of ``out_dir/sweep.csv``.
 
@@ -554,12 +689,31 @@ def run_sweep(sweep_file, out_dir, workers=1, scheduler=None, quiet=False, *, fo
     fails gets status ``error`` (message in the CSV); the others go on.
     """
     sweep = sweep_file if isinstance(sweep_file, Sweep) else load_sweep(sweep_file, quick=quick, extra=extra)
-    return run_sweeps([(sweep, out_dir)], workers=workers, scheduler=scheduler, quiet=quiet, force=force, arch=arch,
-                      precision=precision, threads=threads, max_runs_per_worker=max_runs_per_worker)[0]
+    return run_sweeps(
+        [(sweep, out_dir)],
+        workers=workers,
+        scheduler=scheduler,
+        quiet=quiet,
+        force=force,
+        arch=arch,
+        precision=precision,
+        threads=threads,
+        max_runs_per_worker=max_runs_per_worker,
+    )[0]
 
 
-def run_sweeps(items, workers=1, scheduler=None, quiet=False, *, force=False, arch="cpu", precision="f64",
-               threads=None, max_runs_per_worker=None) -> list:
+def run_sweeps(
+    items,
+    workers=1,
+    scheduler=None,
+    quiet=False,
+    *,
+    force=False,
+    arch="cpu",
+    precision="f64",
+    threads=None,
+    max_runs_per_worker=None,
+) -> list:
     """Run several loaded sweeps, ``items = [(Sweep, out_dir), ...]``, on one pool of workers
     (so that no worker waits for the end of one sweep before starting the next); returns the
     sweep.csv paths in the same order. Every run of every sweep is validated first. Runs are
@@ -574,12 +728,20 @@ def run_sweeps(items, workers=1, scheduler=None, quiet=False, *, force=False, ar
     if errors:
         if len(errors) == 1:
             raise errors[0]
-        raise SweepFileError("(sweeps)", "runs", "invalid runs in several sweeps; nothing was run:\n"
-                             + "\n".join(f"  {e}" for e in errors), errors[0].fix)
+        raise SweepFileError(
+            "(sweeps)",
+            "runs",
+            "invalid runs in several sweeps; nothing was run:\n" + "\n".join(f"  {e}" for e in errors),
+            errors[0].fix,
+        )
     outs = [od.resolve() for _, od in items]
     if len(set(outs)) != len(outs):
-        raise SweepFileError("(sweeps)", "--out", "two sweeps would write into the same folder.",
-                             "give each sweep its own output folder.")
+        raise SweepFileError(
+            "(sweeps)",
+            "--out",
+            "two sweeps would write into the same folder.",
+            "give each sweep its own output folder.",
+        )
     for sw, od in items:
         _check_out(od, sw, force)
     for (sw, od), info in zip(items, infos, strict=True):
@@ -609,8 +771,11 @@ def run_sweeps(items, workers=1, scheduler=None, quiet=False, *, force=False, ar
         name = (f"{items[job[1]][0].name}/" if multi else "") + job[2]
         say(progress_line(counter["k"], n, name, s, width))
 
-    what = (f"sweep {items[0][0].name}: {n} runs of {items[0][0].scene_path.name}" if not multi else
-            f"{len(items)} sweeps ({', '.join(sw.name for sw, _ in items)}): {n} runs")
+    what = (
+        f"sweep {items[0][0].name}: {n} runs of {items[0][0].scene_path.name}"
+        if not multi
+        else f"{len(items)} sweeps ({', '.join(sw.name for sw, _ in items)}): {n} runs"
+    )
     where = items[0][1] if not multi else "their folders"
     if scheduler is None:
         workers = max(1, min(int(workers or 1), n))
@@ -625,8 +790,10 @@ def run_sweeps(items, workers=1, scheduler=None, quiet=False, *, force=False, ar
         path = write_csv(od / "sweep.csv", sw, res)
         paths.append(path)
         bad = [r.label for r in sw.runs if res.get(r.label, {}).get("status") != "ok"]
-        say(f"sweep {sw.name}: {len(sw.runs) - len(bad)}/{len(sw.runs)} runs ok -> {path}"
-            + (f"; not ok: {', '.join(bad)}" if bad else ""))
+        say(
+            f"sweep {sw.name}: {len(sw.runs) - len(bad)}/{len(sw.runs)} runs ok -> {path}"
+            + (f"; not ok: {', '.join(bad)}" if bad else "")
+        )
     say(f"{n} runs in {time.perf_counter() - t0:.1f} s wall")
     return paths
 
@@ -664,8 +831,10 @@ def _run_local(jobs, done, workers, arch, precision, threads, max_runs_per_worke
                 if interrupted:
                     raise
                 interrupted = True
-                say("interrupted: runs not yet started are cancelled; running ones stop at their next chunk "
-                    "with a checkpoint (Ctrl-C again to abort)")
+                say(
+                    "interrupted: runs not yet started are cancelled; running ones stop at their next chunk "
+                    "with a checkpoint (Ctrl-C again to abort)"
+                )
                 for f in pending:
                     f.cancel()
     finally:
@@ -683,8 +852,17 @@ def _run_dask(jobs, done, scheduler, arch, precision, threads, say, what, where)
         futs = {}
         for job in jobs:
             _, _, label, path, ov, rd = job
-            f = client.submit(run_one, path, ov, rd, arch, precision=precision, threads=threads, pure=False,
-                              key=f"cbpd-{label}-{os.getpid()}-{time.time_ns()}")
+            f = client.submit(
+                run_one,
+                path,
+                ov,
+                rd,
+                arch,
+                precision=precision,
+                threads=threads,
+                pure=False,
+                key=f"cbpd-{label}-{os.getpid()}-{time.time_ns()}",
+            )
             futs[f] = job
         for f in as_completed(list(futs)):
             job = futs[f]
@@ -701,14 +879,25 @@ def _run_dask(jobs, done, scheduler, arch, precision, threads, say, what, where)
 # ------------------------------------------------------------------------------------------ command line
 def add_parser(subparsers):
     """Register ``sweep`` on an argparse subparsers object (``python -m cbpd_taichi sweep ...``)."""
-    s = subparsers.add_parser("sweep", help="run a parameter sweep (a sweep YAML file) in parallel",
-                              description="Run every run of a sweep file (see cbpd_taichi/sweep.py, "
-                                          "scenes/sweeps/) and write <out>/sweep.csv.")
+    s = subparsers.add_parser(
+        "sweep",
+        help="run a parameter sweep (a sweep YAML file) in parallel",
+        description="Run every run of a sweep file (see cbpd_taichi/sweep.py, "
+        "scenes/sweeps/) and write <out>/sweep.csv.",
+    )
     s.add_argument("file", metavar="FILE.yaml", help="sweep file")
-    s.add_argument("--workers", type=int, default=None,
-                   help="local worker processes (default: the number of CPU cores, at most the number of runs)")
-    s.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="run on a Dask cluster: its scheduler address, e.g. tcp://127.0.0.1:8786")
+    s.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="local worker processes (default: the number of CPU cores, at most the number of runs)",
+    )
+    s.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run on a Dask cluster: its scheduler address, e.g. tcp://127.0.0.1:8786",
+    )
     s.add_argument("--out", default=None, help="output folder (default out/<sweep name>-<timestamp>)")
     s.add_argument("--force", action="store_true", help="allow a non-empty --out (its run folders are replaced)")
     s.add_argument("--quick", action="store_true", help="apply the sweep file's quick: overrides (a smoke test)")
@@ -716,8 +905,13 @@ def add_parser(subparsers):
     s.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
     s.add_argument("--precision", default="f64", choices=["f64", "f32"])
     s.add_argument("--threads", type=int, default=None, help="CPU threads per worker (default cores / workers)")
-    s.add_argument("--max-runs-per-worker", type=int, default=None, metavar="N",
-                   help="start a fresh local worker process after N runs (default: reuse workers)")
+    s.add_argument(
+        "--max-runs-per-worker",
+        type=int,
+        default=None,
+        metavar="N",
+        help="start a fresh local worker process after N runs (default: reuse workers)",
+    )
     s.add_argument("--quiet", action="store_true", help="no progress lines")
     s.set_defaults(func=main_sweep)
     return s
@@ -732,10 +926,18 @@ def main_sweep(args) -> int:
             stamp = time.strftime("%Y%m%d-%H%M%S")
             out = Path("out") / f"{sweep.name}-{stamp}"
         workers = args.workers or min(os.cpu_count() or 1, len(sweep.runs))
-        path = run_sweep(sweep, out, workers=workers, scheduler=args.scheduler, quiet=args.quiet,
-                         force=args.force, arch=getattr(args, "arch", "cpu"),
-                         precision=getattr(args, "precision", "f64"), threads=getattr(args, "threads", None),
-                         max_runs_per_worker=getattr(args, "max_runs_per_worker", None))
+        path = run_sweep(
+            sweep,
+            out,
+            workers=workers,
+            scheduler=args.scheduler,
+            quiet=args.quiet,
+            force=args.force,
+            arch=getattr(args, "arch", "cpu"),
+            precision=getattr(args, "precision", "f64"),
+            threads=getattr(args, "threads", None),
+            max_runs_per_worker=getattr(args, "max_runs_per_worker", None),
+        )
     except SceneFileError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -763,5 +965,19 @@ if __name__ == "__main__":  # run through the package module, so that workers un
     sys.exit(_main())
 
 
-__all__ = ["Sweep", "SweepRun", "SweepFileError", "load_sweep", "validate_runs", "run_one", "run_sweep", "run_sweeps",
-           "read_csv", "write_csv", "flatten_summary", "add_parser", "main_sweep", "NON_PHYSICAL"]
+__all__ = [
+    "Sweep",
+    "SweepRun",
+    "SweepFileError",
+    "load_sweep",
+    "validate_runs",
+    "run_one",
+    "run_sweep",
+    "run_sweeps",
+    "read_csv",
+    "write_csv",
+    "flatten_summary",
+    "add_parser",
+    "main_sweep",
+    "NON_PHYSICAL",
+]

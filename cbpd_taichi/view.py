@@ -48,8 +48,10 @@ FIELD_ORDER = ("damage", "energy", "displacement", "ux", "uy", "velocity")
 MAGNIFICATIONS = (1, 10, 100, 1000)
 HUD_PX = 96  # pixels reserved at the top of the window for the heads-up sub-window
 BACKGROUND = (1.0, 1.0, 1.0)
-HELP = ("keys: space play/pause | Right (.) step | f/F field | m/M (Up/Down) magnification x10 /10 | "
-        "r restart | s screenshot | q/Esc quit")
+HELP = (
+    "keys: space play/pause | Right (.) step | f/F field | m/M (Up/Down) magnification x10 /10 | "
+    "r restart | s screenshot | q/Esc quit"
+)
 
 # keys reported by newer GGUI versions as "Key_<GLFW code>" (1.7 reports none of these)
 _GLFW_CODES = {"Key_46": ".", "Key_45": "-", "Key_61": "=", "Key_333": "-", "Key_334": "+"}
@@ -110,9 +112,11 @@ def headless_command(args) -> str:
 
 
 def headless_message(args, reason: str) -> str:
-    return (f"error: cannot open the viewer window ({reason}). The viewer needs a display (X11/Wayland) and "
-            f"Vulkan.\nRun it headless instead; this writes the frames and a GIF into its run folder "
-            f"(out/<scene>-<timestamp>/):\n    {headless_command(args)}")
+    return (
+        f"error: cannot open the viewer window ({reason}). The viewer needs a display (X11/Wayland) and "
+        f"Vulkan.\nRun it headless instead; this writes the frames and a GIF into its run folder "
+        f"(out/<scene>-<timestamp>/):\n    {headless_command(args)}"
+    )
 
 
 # --------------------------------------------------------------------------- keys
@@ -153,9 +157,22 @@ class Viewer:
     ``solver.adr_step`` (quasi-static scenes).  ``clock`` is injectable for tests.
     """
 
-    def __init__(self, solver, spec, *, name: str, t_end: float, size=(1024, 512), steps_per_frame=None,
-                 magnification: float = 1.0, field: str = "damage", playing: bool = True, adr: bool = False,
-                 clock=time.perf_counter, out_dir="."):
+    def __init__(
+        self,
+        solver,
+        spec,
+        *,
+        name: str,
+        t_end: float,
+        size=(1024, 512),
+        steps_per_frame=None,
+        magnification: float = 1.0,
+        field: str = "damage",
+        playing: bool = True,
+        adr: bool = False,
+        clock=time.perf_counter,
+        out_dir=".",
+    ):
         if field not in FIELD_ORDER:
             raise ValueError(f"unknown field {field!r}; choose one of {FIELD_ORDER}")
         self.solver, self.spec = solver, spec
@@ -310,9 +327,11 @@ class Viewer:
             rng = f"log10 [{lo:.3g}, {hi:.3g}]{unit}"
         else:
             rng = f"[{lo:.3g}, {hi:.3g}]{unit}"
-        return (f"{tt} | step {s.n_steps}/{self.n_total} | "
-                f"broken bonds {self._broken} (+{self._broken - self._broken0}) | {self.steps_per_second:.0f} steps/s\n"
-                f"{state} | field {self.field} {rng} | magnification x{self.magnification}")
+        return (
+            f"{tt} | step {s.n_steps}/{self.n_total} | "
+            f"broken bonds {self._broken} (+{self._broken - self._broken0}) | {self.steps_per_second:.0f} steps/s\n"
+            f"{state} | field {self.field} {rng} | magnification x{self.magnification}"
+        )
 
     def help_text(self) -> str:
         return HELP
@@ -505,11 +524,22 @@ def main_view(args) -> int:
         solver = Solver(spec, dt)
         out = scene["output"]
         fields = [f for f in out.get("fields", []) if f in FIELD_ORDER]
-        viewer = Viewer(solver, spec, name=scene["name"], t_end=scene["time"]["t_end"], size=size,
-                        steps_per_frame=spf, magnification=out.get("magnification", 1.0),
-                        field=fields[0] if fields else "damage", adr=scene["time"].get("solver") == "adr")
-        print(f"{scene['name']}: {spec.n} particles, dt = {dt:.4g} s, t_end = {viewer.t_end:.4g} s, "
-              f"{viewer.steps_per_frame} steps per frame, window {size[0]}x{size[1]}\n{HELP}", flush=True)
+        viewer = Viewer(
+            solver,
+            spec,
+            name=scene["name"],
+            t_end=scene["time"]["t_end"],
+            size=size,
+            steps_per_frame=spf,
+            magnification=out.get("magnification", 1.0),
+            field=fields[0] if fields else "damage",
+            adr=scene["time"].get("solver") == "adr",
+        )
+        print(
+            f"{scene['name']}: {spec.n} particles, dt = {dt:.4g} s, t_end = {viewer.t_end:.4g} s, "
+            f"{viewer.steps_per_frame} steps per frame, window {size[0]}x{size[1]}\n{HELP}",
+            flush=True,
+        )
         frames = run_loop(window, viewer, max_frames=getattr(args, "max_frames", None))
         if getattr(args, "max_frames", None) is not None:
             print(f"{frames} frames shown, {solver.n_steps} steps, t = {solver.t:.4g} s", flush=True)
@@ -520,14 +550,20 @@ def main_view(args) -> int:
 
 def add_parser(subparsers):
     """Add the ``view`` sub-command to an ``argparse`` sub-parsers object; returns the parser."""
-    v = subparsers.add_parser("view", help="run a scene live in a window (GGUI; needs a display and Vulkan)",
-                              description=HELP)
+    v = subparsers.add_parser(
+        "view", help="run a scene live in a window (GGUI; needs a display and Vulkan)", description=HELP
+    )
     v.add_argument("scene", help="scene name (see `list`) or path to a YAML file")
     v.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a scene value (repeatable)")
     v.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
     v.add_argument("--t-end", type=float, default=None, help="simulated end time [s] (overrides time.t_end)")
-    v.add_argument("--steps-per-frame", type=int, default=None, metavar="N",
-                   help="time steps per displayed frame (default: about 1/300 of the run)")
+    v.add_argument(
+        "--steps-per-frame",
+        type=int,
+        default=None,
+        metavar="N",
+        help="time steps per displayed frame (default: about 1/300 of the run)",
+    )
     v.add_argument("--size", type=parse_size, default=None, metavar="WxH", help="window size in pixels")
     v.set_defaults(func=main_view)
     return v

@@ -11,13 +11,34 @@ is the quick loop.
 import pytest
 
 TIERS = {
-    "unit": ("test_analysis.py", "test_bench.py", "test_fem.py", "test_frames.py", "test_render.py",
-             "test_tiers.py", "test_view.py"),
-    "physics": ("test_discretisation.py", "test_failure.py", "test_kernels.py", "test_loads.py", "test_material.py",
-                "test_pair_form.py", "test_precision.py", "test_waves.py"),
+    "unit": (
+        "test_analysis.py",
+        "test_bench.py",
+        "test_fem.py",
+        "test_frames.py",
+        "test_render.py",
+        "test_tiers.py",
+        "test_view.py",
+    ),
+    "physics": (
+        "test_discretisation.py",
+        "test_failure.py",
+        "test_kernels.py",
+        "test_loads.py",
+        "test_material.py",
+        "test_pair_form.py",
+        "test_precision.py",
+        "test_waves.py",
+    ),
     "scenes": ("test_gpu_ready.py", "test_scenes.py", "test_verification.py"),
-    "cli": ("test_cli.py", "test_cli_set.py", "test_energy_gate.py", "test_report_readings.py", "test_robust.py",
-            "test_sweep.py"),
+    "cli": (
+        "test_cli.py",
+        "test_cli_set.py",
+        "test_energy_gate.py",
+        "test_report_readings.py",
+        "test_robust.py",
+        "test_sweep.py",
+    ),
 }
 
 

@@ -40,8 +40,9 @@ def require(ok: bool, what: str, fix: str = ""):
         return
     msg = f"{what} is unavailable" + (f" ({fix})" if fix else "")
     if ci_strict():
-        pytest.fail(f"{msg}: CI=true requires it (.ci/run installs it), so this is a failure, not a skip",
-                    pytrace=False)
+        pytest.fail(
+            f"{msg}: CI=true requires it (.ci/run installs it), so this is a failure, not a skip", pytrace=False
+        )
     pytest.skip(msg, allow_module_level=True)
 
 

@@ -256,8 +256,17 @@ def test_default_threshold_sees_a_crack_at_m_1_5():
     thr = default_damage_threshold("square", dx, delta, "partial_area")
     assert thr < face_damage("square", dx, delta, "partial_area") < 0.35
     for threshold, expect in ((0.35, 0.0), (thr, 0.03)):
-        tr = CrackTracker(x, fam.rows(), fam.col, d0, origins=[origin], segments=[((-0.001, 0.015), origin)],
-                          dx=dx, delta=delta, threshold=threshold)
+        tr = CrackTracker(
+            x,
+            fam.rows(),
+            fam.col,
+            d0,
+            origins=[origin],
+            segments=[((-0.001, 0.015), origin)],
+            dx=dx,
+            delta=delta,
+            threshold=threshold,
+        )
         for k in range(1, 7):
             _, d = cut_damage(x, fam, [((-0.001, 0.015), origin + [k * 0.005, 0.0])])
             tr.update(k * 5e-6, d)

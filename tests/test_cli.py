@@ -12,14 +12,30 @@ import yaml
 from cbpd_taichi import registry
 
 DATA = Path(__file__).parent / "data"
-SUMMARY_KEYS = {"scene", "status", "n_particles", "n_bonds", "dt", "n_steps", "t_end", "wall_time_s",
-                "t_crack_init", "crack_speed_max", "t_branch", "n_fragments", "broken_bond_fraction", "energy",
-                "energy_balance_error", "versions"}
+SUMMARY_KEYS = {
+    "scene",
+    "status",
+    "n_particles",
+    "n_bonds",
+    "dt",
+    "n_steps",
+    "t_end",
+    "wall_time_s",
+    "t_crack_init",
+    "crack_speed_max",
+    "t_branch",
+    "n_fragments",
+    "broken_bond_fraction",
+    "energy",
+    "energy_balance_error",
+    "versions",
+}
 
 
 def cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "cbpd_taichi", *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd, timeout=600)
+    return subprocess.run(
+        [sys.executable, "-m", "cbpd_taichi", *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=600
+    )
 
 
 def test_list_shows_the_paper_scenes():
@@ -50,8 +66,7 @@ def test_every_registered_scene_runs_a_few_steps(name, tmp_path):
     # explicit: 2 us, at least 6 steps of every scene (the energy gate judges the run: from an
     # impulsive load, as the cylinder's pressure, velocity Verlet's start-up energy error is
     # 4 % after 2 steps, 0.7 % after 6)
-    few = (5 * raw["time"]["t_end"] / raw["time"].get("adr_steps", 1) if raw["time"].get("solver") == "adr"
-           else 2e-6)
+    few = 5 * raw["time"]["t_end"] / raw["time"].get("adr_steps", 1) if raw["time"].get("solver") == "adr" else 2e-6
     out = tmp_path / "run"
     r = cli("scene", name, "--t-end", few, "--no-render", "--quiet", "--out", out)
     assert r.returncode == 0, r.stderr
@@ -86,8 +101,19 @@ def test_run_folder_frames_gif_and_rerender(tmp_path):
     b = iio.imread(out / "render" / frames[-1].name)
     assert a.shape == b.shape and np.array_equal(a, b)
     # other settings, without re-running the physics
-    r3 = cli("render", out, "--field", "energy", "--magnification", "1", "--out", tmp_path / "e", "--quiet",
-             "--renderer", "raster")
+    r3 = cli(
+        "render",
+        out,
+        "--field",
+        "energy",
+        "--magnification",
+        "1",
+        "--out",
+        tmp_path / "e",
+        "--quiet",
+        "--renderer",
+        "raster",
+    )
     assert r3.returncode == 0, r3.stderr
     assert len(list((tmp_path / "e").glob("energy_*.png"))) == 4
 
@@ -140,6 +166,7 @@ def test_the_run_says_which_renderer_drew_its_frames(tmp_path):
         ggui = False
     try:
         import imageio_ffmpeg  # noqa: F401
+
         mp4 = True
     except ImportError:
         mp4 = False
@@ -168,19 +195,31 @@ BAD = [
     ("wrong type", {"lattice": {"dx": "fine"}}, "lattice.dx", "number"),
     ("wrong unit", {"material": {"E": "30 mm"}}, "material.E", "Pa"),
     ("missing material", {"material": None}, "material", "missing"),
-    ("empty region", {"boundary": [{"type": "fixed", "region": {"type": "rectangle", "x": [1.0, 2.0]}}]},
-     "boundary[0].region", "selects no particle"),
+    (
+        "empty region",
+        {"boundary": [{"type": "fixed", "region": {"type": "rectangle", "x": [1.0, 2.0]}}]},
+        "boundary[0].region",
+        "selects no particle",
+    ),
     ("nu too large", {"material": {"nu": 0.5}}, "material.nu", "< 0.5"),
     ("nu beyond lattice limit", {"material": {"nu": 0.36, "pair_term": "rotation"}}, "nu", "stability limit"),
     ("E <= 0", {"material": {"E": -1.0}}, "material.E", "> 0"),
     ("rho <= 0", {"material": {"rho": 0.0}}, "material.rho", "> 0"),
     ("missing E", {"material": {"E": None}}, "material.E", "missing"),
-    ("empty geometry", {"geometry": {"shapes": [{"type": "rectangle", "x": [0, 1e-5], "y": [0, 1e-5]}]}},
-     "geometry.shapes", "no lattice point"),
+    (
+        "empty geometry",
+        {"geometry": {"shapes": [{"type": "rectangle", "x": [0, 1e-5], "y": [0, 1e-5]}]}},
+        "geometry.shapes",
+        "no lattice point",
+    ),
     ("delta below spacing", {"horizon": {"m": 0.5}}, "horizon.m", ">= 1"),
     ("dt above stable", {"time": {"dt": 1e-5, "safety": None}}, "time.dt", "stable time step"),
-    ("crack outside", {"geometry": {"cracks": [{"from": [1.0, 1.0], "to": [2.0, 1.0]}]}}, "geometry.cracks[0]",
-     "cuts no bond"),
+    (
+        "crack outside",
+        {"geometry": {"cracks": [{"from": [1.0, 1.0], "to": [2.0, 1.0]}]}},
+        "geometry.cracks[0]",
+        "cuts no bond",
+    ),
 ]
 
 

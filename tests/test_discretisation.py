@@ -32,7 +32,7 @@ def test_family_sizes():
         f = lat.build_family(x, 3e-3, 1e-3, rule)
         assert f.row_ptr[centre + 1] - f.row_ptr[centre] == count
     f = lat.build_family(x, 3e-3, 1e-3, "partial_area")
-    beta = f.beta[f.row_ptr[centre]:f.row_ptr[centre + 1]]
+    beta = f.beta[f.row_ptr[centre] : f.row_ptr[centre + 1]]
     # the weighted family area equals the horizon disc (up to the sampling of cells)
     assert (beta.sum() + 1) * 1e-6 == pytest.approx(math.pi * 9e-6, rel=0.01)
 

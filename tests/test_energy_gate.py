@@ -22,17 +22,29 @@ DATA = Path(__file__).parent / "data"
 
 
 def cli(*args):
-    return subprocess.run([sys.executable, "-m", "cbpd_taichi", *map(str, args)], capture_output=True, text=True,
-                          timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "cbpd_taichi", *map(str, args)], capture_output=True, text=True, timeout=300
+    )
 
 
 def _max_balance_error(time_fn, safety):
     sc = scene(geometry__shapes=[{"type": "rectangle", "x": [0, 0.02], "y": [0, 0.01]}])
     sc["boundary"] = [
-        {"type": "velocity", "region": {"type": "rectangle", "y": [0.0095, None]}, "components": ["y"],
-         "value": 2.0, "time": time_fn},
-        {"type": "velocity", "region": {"type": "rectangle", "y": [None, 0.0005]}, "components": ["y"],
-         "value": -2.0, "time": time_fn}]
+        {
+            "type": "velocity",
+            "region": {"type": "rectangle", "y": [0.0095, None]},
+            "components": ["y"],
+            "value": 2.0,
+            "time": time_fn,
+        },
+        {
+            "type": "velocity",
+            "region": {"type": "rectangle", "y": [None, 0.0005]},
+            "components": ["y"],
+            "value": -2.0,
+            "time": time_fn,
+        },
+    ]
     spec = build_specimen(sc)
     dt, _ = choose_dt(spec, {"safety": safety})
     s = Solver(spec, dt)
@@ -67,8 +79,9 @@ def test_work_of_an_impact_is_the_kinetic_energy_it_gives():
     impulsive start that decays, measured 1.1 % after 2 steps, 0.11-0.14 % after 20-30
     (booking the impulse times the new velocity books the jump's energy twice)."""
     sc = scene(geometry__shapes=[{"type": "rectangle", "x": [0, 0.02], "y": [0, 0.01]}])
-    sc["boundary"] = [{"type": "velocity", "region": {"type": "rectangle", "x": [None, 0.0011]},
-                       "components": ["x"], "value": 30.0}]
+    sc["boundary"] = [
+        {"type": "velocity", "region": {"type": "rectangle", "x": [None, 0.0011]}, "components": ["x"], "value": 30.0}
+    ]
     spec = build_specimen(sc)
     dt, _ = choose_dt(spec, {"safety": 0.8})
     s = Solver(spec, dt)
@@ -88,8 +101,9 @@ def test_dissipated_energy_is_what_the_breaking_bonds_take_out(model):
     energy (measured); the mean of the start and end energies (the previous booking) books
     energy that never was stored: 10 % of it (cbpd) here."""
     over = {} if model == "cbpd" else {"material__model": "bond_based", "material__nu": 0.25}
-    spec = build_specimen(scene(geometry__shapes=[{"type": "rectangle", "x": [0, 0.02], "y": [0, 0.02]}],
-                                material__G_c=2.0, **over))
+    spec = build_specimen(
+        scene(geometry__shapes=[{"type": "rectangle", "x": [0, 0.02], "y": [0, 0.02]}], material__G_c=2.0, **over)
+    )
     s = Solver(spec, 0.5 * spec.material.stable_dt())
     s.set_velocity(20.0 * np.random.default_rng(7).standard_normal((spec.n, 2)))
     s.compute_forces()

@@ -48,6 +48,7 @@ def intact0(spec):
 def critical_scale(spec, u0, k_t=None, tension_only=False):
     """The scale lam at which the most loaded bond of lam * u0 reaches w_c (bisection on the
     reference energy)."""
+
     def top(lam):
         e, b = ref.bond_energy(spec, lam * u0, intact0(spec), k_t)
         if tension_only:

@@ -9,9 +9,13 @@ from cbpd_taichi.frames import default_size, field_of, write_vtu
 
 def fake_state(n=12):
     rng = np.random.default_rng(0)
-    return {"t": np.float64(1e-5), "u": rng.standard_normal((n, 2)).astype(np.float32) * 1e-6,
-            "v": rng.standard_normal((n, 2)).astype(np.float32), "W": rng.random(n).astype(np.float32),
-            "damage": rng.random(n).astype(np.float32)}
+    return {
+        "t": np.float64(1e-5),
+        "u": rng.standard_normal((n, 2)).astype(np.float32) * 1e-6,
+        "v": rng.standard_normal((n, 2)).astype(np.float32),
+        "W": rng.random(n).astype(np.float32),
+        "damage": rng.random(n).astype(np.float32),
+    }
 
 
 def test_field_of():

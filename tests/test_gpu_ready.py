@@ -15,8 +15,9 @@ DATA = Path(__file__).parent / "data"
 
 
 def cli(*args):
-    return subprocess.run([sys.executable, "-m", "cbpd_taichi", *map(str, args)], capture_output=True, text=True,
-                          timeout=600)
+    return subprocess.run(
+        [sys.executable, "-m", "cbpd_taichi", *map(str, args)], capture_output=True, text=True, timeout=600
+    )
 
 
 @cache
@@ -38,8 +39,18 @@ def test_vulkan_f32_run_matches_the_cpu(tmp_path, vulkan):
     notch (tests/data/notched.yaml): the same initiation time and nearly the same bonds."""
     out = {}
     for arch in ("vulkan", "cpu"):
-        r = cli("scene", DATA / "notched.yaml", "--arch", arch, "--precision", "f32", "--no-render", "--quiet",
-                "--out", tmp_path / arch)
+        r = cli(
+            "scene",
+            DATA / "notched.yaml",
+            "--arch",
+            arch,
+            "--precision",
+            "f32",
+            "--no-render",
+            "--quiet",
+            "--out",
+            tmp_path / arch,
+        )
         assert r.returncode == 0, r.stderr[-2000:]
         out[arch] = json.loads((tmp_path / arch / "summary.json").read_text())
     gpu, cpu = out["vulkan"], out["cpu"]

@@ -96,8 +96,9 @@ def test_energy_conserved_in_free_vibration():
 
 
 def test_nu_03_stays_bounded_for_5000_steps():
-    spec = build_specimen(scene(geometry__shapes=[{"type": "rectangle", "x": [0, 0.012], "y": [0, 0.012]}],
-                                material__nu=0.3))
+    spec = build_specimen(
+        scene(geometry__shapes=[{"type": "rectangle", "x": [0, 0.012], "y": [0, 0.012]}], material__nu=0.3)
+    )
     assert spec.material.k_t < 0
     s = Solver(spec, 0.8 * spec.material.stable_dt())
     u0 = 1e-6 * np.random.default_rng(2).standard_normal((spec.n, 2))
@@ -143,8 +144,13 @@ def test_branch_free_atan2_matches_the_library():
     from cbpd_taichi.solver import _angle
 
     rng = np.random.default_rng(1)
-    ang = np.concatenate([rng.uniform(-np.pi, np.pi, 4000), rng.uniform(-1e-3, 1e-3, 2000),
-                          np.array([0.0, np.pi / 2, -np.pi / 2, np.pi, np.pi / 4, 3 * np.pi / 8, 0.6])])
+    ang = np.concatenate(
+        [
+            rng.uniform(-np.pi, np.pi, 4000),
+            rng.uniform(-1e-3, 1e-3, 2000),
+            np.array([0.0, np.pi / 2, -np.pi / 2, np.pi, np.pi / 4, 3 * np.pi / 8, 0.6]),
+        ]
+    )
     rad = 10.0 ** rng.uniform(-9, 1, ang.size)
     ys, xs = rad * np.sin(ang), rad * np.cos(ang)
     ys[-7:], xs[-7:] = np.sin(ang[-7:]), np.cos(ang[-7:])

@@ -20,8 +20,17 @@ SPACINGS = [1e-3, 0.5e-3, 0.37e-3]  # 0.37 mm does not divide the plate
 
 def plate(lattice="square", angle=0.0, dx=1e-3, boundary=(), shapes=None, **over):
     shapes = shapes or [{"type": "rectangle", "x": [0, W], "y": [0, H]}]
-    return build_specimen(scene(geometry__shapes=shapes, lattice__type=lattice, lattice__angle=angle,
-                                lattice__dx=dx, material__thickness=h, boundary=list(boundary), **over))
+    return build_specimen(
+        scene(
+            geometry__shapes=shapes,
+            lattice__type=lattice,
+            lattice__angle=angle,
+            lattice__dx=dx,
+            material__thickness=h,
+            boundary=list(boundary),
+            **over,
+        )
+    )
 
 
 def traction_force(spec):
@@ -55,8 +64,11 @@ def test_traction_total_force_is_value_times_edge_length_times_thickness(lattice
     for edge, length in (("top", W), ("right", H)):
         for value in ([0.0, 1e6], [1e6, 0.0], [6e5, -8e5]):
             for rows in (1, 2, 3):
-                region = ({"type": "rectangle", "y": [H - rows * dx, None]} if edge == "top"
-                          else {"type": "rectangle", "x": [W - rows * dx, None]})
+                region = (
+                    {"type": "rectangle", "y": [H - rows * dx, None]}
+                    if edge == "top"
+                    else {"type": "rectangle", "x": [W - rows * dx, None]}
+                )
                 bc = {"type": "traction", "region": region, "value": value}
                 spec = reloaded(base, bc)
                 if rows == 2 and value[0] == 0:  # the same as a scene with the load
@@ -71,8 +83,16 @@ def test_traction_total_force_is_value_times_edge_length_times_thickness(lattice
 
 
 def test_traction_layer_override_gives_value_over_layer():
-    spec = plate(boundary=[{"type": "traction", "region": {"type": "rectangle", "y": [H - 2e-3, None]},
-                            "value": [0.0, 2e6], "layer": 4e-3}])
+    spec = plate(
+        boundary=[
+            {
+                "type": "traction",
+                "region": {"type": "rectangle", "y": [H - 2e-3, None]},
+                "value": [0.0, 2e6],
+                "layer": 4e-3,
+            }
+        ]
+    )
     sel = spec.bgroup >= 0
     assert sel.sum() == 60
     assert np.all(spec.bamp[sel, 1] == 2e6 / 4e-3) and np.all(spec.bamp[~sel] == 0)
@@ -82,8 +102,12 @@ R0, R1 = 0.02, 0.035  # ring [m]
 
 
 def ring(lattice="square", angle=0.0, dx=1e-3, rows=1, value=1e6, time=None):
-    bc = {"type": "pressure", "region": {"type": "annulus", "center": [0, 0], "r": [0, R0 + rows * dx]},
-          "center": [0.0, 0.0], "value": value}
+    bc = {
+        "type": "pressure",
+        "region": {"type": "annulus", "center": [0, 0], "r": [0, R0 + rows * dx]},
+        "center": [0.0, 0.0],
+        "value": value,
+    }
     if time:
         bc["time"] = time
     return plate(lattice, angle, dx, [bc], shapes=[{"type": "annulus", "center": [0, 0], "r": [R0, R1]}])
@@ -129,9 +153,12 @@ def test_pressure_on_a_symmetric_ring_has_the_half_ring_resultant():
     assert 2 * p * R0 * h * (1 - dx / R0) <= upper <= 2 * p * r_mean * h * (1 + dx / R0)
 
 
-@pytest.mark.xfail(strict=True, reason="open: a pressure puts the same force on every loaded particle, so on a "
-                   "lattice that is not symmetric about the centre the ring carries a net force of 0.4-2 % "
-                   "of its total radial load (the particles' angular density varies around the ring)")
+@pytest.mark.xfail(
+    strict=True,
+    reason="open: a pressure puts the same force on every loaded particle, so on a "
+    "lattice that is not symmetric about the centre the ring carries a net force of 0.4-2 % "
+    "of its total radial load (the particles' angular density varies around the ring)",
+)
 @pytest.mark.parametrize("lattice,angle", [("square", 30.0), ("hex", 0.0)])
 def test_pressure_on_a_ring_has_no_net_force_on_any_lattice(lattice, angle):
     spec = ring(lattice, angle, 0.5e-3, rows=1)
@@ -180,10 +207,23 @@ def test_time_functions_in_the_kernels():
     for k, kind in enumerate(kinds):
         tf = {"type": kind, **FORMULAS[kind][1]}
         xr = [k * w, (k + 1) * w]
-        bcs.append({"type": "traction", "region": {"type": "rectangle", "x": xr, "y": [H - 1e-3, None]},
-                    "value": [0.0, 1e6], "time": tf})
-        bcs.append({"type": "velocity", "region": {"type": "rectangle", "x": xr, "y": [None, 1e-3]},
-                    "components": ["y"], "value": -0.5, "time": tf})
+        bcs.append(
+            {
+                "type": "traction",
+                "region": {"type": "rectangle", "x": xr, "y": [H - 1e-3, None]},
+                "value": [0.0, 1e6],
+                "time": tf,
+            }
+        )
+        bcs.append(
+            {
+                "type": "velocity",
+                "region": {"type": "rectangle", "x": xr, "y": [None, 1e-3]},
+                "components": ["y"],
+                "value": -0.5,
+                "time": tf,
+            }
+        )
     spec = plate(boundary=bcs, shapes=[{"type": "rectangle", "x": [0, 4 * w], "y": [0, H]}])
     dt = 0.5 * spec.material.stable_dt()
     s = Solver(spec, dt)

@@ -41,13 +41,14 @@ PATCH = [{"type": "rectangle", "x": [0, 0.011], "y": [0, 0.011]}]
 @pytest.mark.parametrize("plane", ["strain", "stress"])
 @pytest.mark.parametrize("nu", [0.1, 0.2, 0.3])
 def test_effective_constants_on_patch(lattice, plane, nu, record_property):
-    spec = build_specimen(scene(geometry__shapes=PATCH, lattice__type=lattice, material__plane=plane,
-                                material__nu=nu))
+    spec = build_specimen(scene(geometry__shapes=PATCH, lattice__type=lattice, material__plane=plane, material__nu=nu))
     C11, C22, C12, C44 = patch_constants(spec)
     eff = effective_from_C(0.5 * (C11 + C22), C12, C44, plane)
     record_property("effective", eff)
-    print(f"{lattice} {plane} nu={nu}: nu_eff={eff['nu_eff']:.4f} E_eff/E={eff['E_eff'] / 30e9:.4f} "
-          f"C44/((C11-C12)/2)={eff['shear_anisotropy']:.3f}")
+    print(
+        f"{lattice} {plane} nu={nu}: nu_eff={eff['nu_eff']:.4f} E_eff/E={eff['E_eff'] / 30e9:.4f} "
+        f"C44/((C11-C12)/2)={eff['shear_anisotropy']:.3f}"
+    )
     ls = spec.material.effective()
     if nu > 0.25:  # k_t < 0 (the bond-pair term's reformulation sets these bands)
         assert abs(eff["nu_eff"] - nu) <= 0.02
@@ -74,22 +75,43 @@ def test_effective_constants_on_patch(lattice, plane, nu, record_property):
 @pytest.mark.parametrize(
     "rule,lattice,nu,expected",
     # physics notes, section 2 (continuum calibration, m = 3, plane strain)
-    [("le", "square", 0.1, 0.109), ("le", "square", 0.2, 0.197), ("le", "square", 0.3, 0.286),
-     ("lt", "square", 0.1, 0.161), ("lt", "square", 0.3, 0.351), ("lt", "hex", 0.2, 0.204),
-     ("le", "hex", 0.2, 0.199), ("partial_area", "square", 0.1, 0.114), ("partial_area", "square", 0.2, 0.201),
-     ("partial_area", "square", 0.3, 0.287), ("partial_area", "hex", 0.3, 0.297)],
+    [
+        ("le", "square", 0.1, 0.109),
+        ("le", "square", 0.2, 0.197),
+        ("le", "square", 0.3, 0.286),
+        ("lt", "square", 0.1, 0.161),
+        ("lt", "square", 0.3, 0.351),
+        ("lt", "hex", 0.2, 0.204),
+        ("le", "hex", 0.2, 0.199),
+        ("partial_area", "square", 0.1, 0.114),
+        ("partial_area", "square", 0.2, 0.201),
+        ("partial_area", "square", 0.3, 0.287),
+        ("partial_area", "hex", 0.3, 0.297),
+    ],
 )
 def test_notes_table_of_effective_nu(rule, lattice, nu, expected):
     # the notes' table is of the paper's rotation form of the bond-pair term (with k_t < 0
     # at nu = 0.3 the default, pair_term auto, takes the stretch form: tests/test_pair_form.py)
-    m = Material(E=1e9, nu=nu, rho=1e3, thickness=1e-3, delta=3e-3, dx=1e-3, lattice=lattice,
-                 family_rule=rule, G_c=1.0, calibration="continuum", pair_term="rotation")
+    m = Material(
+        E=1e9,
+        nu=nu,
+        rho=1e3,
+        thickness=1e-3,
+        delta=3e-3,
+        dx=1e-3,
+        lattice=lattice,
+        family_rule=rule,
+        G_c=1.0,
+        calibration="continuum",
+        pair_term="rotation",
+    )
     assert m.effective()["nu_eff"] == pytest.approx(expected, abs=0.0015)
 
 
 def test_notes_effective_E_of_paper_rule():
-    m = Material(E=1e9, nu=0.2, rho=1e3, thickness=1e-3, delta=3e-3, dx=1e-3, family_rule="lt", G_c=1.0,
-                 calibration="continuum")
+    m = Material(
+        E=1e9, nu=0.2, rho=1e3, thickness=1e-3, delta=3e-3, dx=1e-3, family_rule="lt", G_c=1.0, calibration="continuum"
+    )
     eff = m.effective()
     assert eff["E_eff"] / 1e9 == pytest.approx(0.71, abs=0.01)
     assert eff["shear_anisotropy"] == pytest.approx(1.40, abs=0.01)
@@ -99,11 +121,13 @@ def test_corrected_formulas_closed_form():
     E, nu, h, d = 31.37e9, 0.2, 1e-3, 3e-3
     m = Material(E=E, nu=nu, rho=2400, thickness=h, delta=d, dx=1e-3, G_c=10.0, calibration="continuum")
     assert m.c_n == pytest.approx(6 * E / ((1 + nu) * (1 - 2 * nu) * math.pi * h * d**3), rel=1e-12)
-    assert m.k_t == pytest.approx(2 * E * (1 - 4 * nu) / ((1 + nu) * (1 - 2 * nu) * math.pi**2 * h**2 * d**4),
-                                  rel=1e-12)
+    assert m.k_t == pytest.approx(
+        2 * E * (1 - 4 * nu) / ((1 + nu) * (1 - 2 * nu) * math.pi**2 * h**2 * d**4), rel=1e-12
+    )
     assert m.w_c == pytest.approx(3 * 10.0 / (2 * h * d**3), rel=1e-12)
-    ms = Material(E=E, nu=1 / 3, rho=2400, thickness=h, delta=d, dx=1e-3, G_c=1.0, plane="stress",
-                  calibration="continuum")
+    ms = Material(
+        E=E, nu=1 / 3, rho=2400, thickness=h, delta=d, dx=1e-3, G_c=1.0, plane="stress", calibration="continuum"
+    )
     assert ms.c_n == pytest.approx(9 * E / (math.pi * h * d**3), rel=1e-12)
     assert ms.k_t == pytest.approx(0.0, abs=1e-6 * ms.c_n)
     bb = Material(E=E, nu=None, rho=2400, thickness=h, delta=d, dx=1e-3, G_c=1.0, model="bond_based")
@@ -140,8 +164,18 @@ def test_unstable_lattice_really_blows_up(pair_term):
     spec = build_specimen(scene(geometry__shapes=PATCH, material__nu=0.3))
     mat = spec.material
     limit = nu_stable_max("square", mat.dx, mat.delta, mat.family_rule, mat.plane, "lattice", mat.thickness)
-    bad = Material(E=mat.E, nu=min(limit + 0.03, 0.49), rho=mat.rho, thickness=mat.thickness, delta=mat.delta,
-                   dx=mat.dx, G_c=1.0, calibration="lattice", nu_check=False, pair_term=pair_term)
+    bad = Material(
+        E=mat.E,
+        nu=min(limit + 0.03, 0.49),
+        rho=mat.rho,
+        thickness=mat.thickness,
+        delta=mat.delta,
+        dx=mat.dx,
+        G_c=1.0,
+        calibration="lattice",
+        nu_check=False,
+        pair_term=pair_term,
+    )
     spec.material = bad
     s = Solver(spec, 0.5 * bad.stable_dt())
     s.set_displacement(1e-9 * np.random.default_rng(0).standard_normal((spec.n, 2)))
@@ -154,8 +188,9 @@ def test_unstable_lattice_really_blows_up(pair_term):
         assert np.isfinite(u).all() and np.abs(u).max() < 1e-8
 
 
-@pytest.mark.parametrize("nu, pair_term, ratio", [(0.1, "auto", 0.541), (0.2, "auto", 0.559),
-                                                    (0.3, "auto", 0.524), (0.3, "rotation", 0.483)])
+@pytest.mark.parametrize(
+    "nu, pair_term, ratio", [(0.1, "auto", 0.541), (0.2, "auto", 0.559), (0.3, "auto", 0.524), (0.3, "rotation", 0.483)]
+)
 def test_eq47_time_step_is_conservative(nu, pair_term, ratio):
     """The Eq. 47 step bounds the exact periodic-lattice (Bloch) limit, at the ratio the
     README states (square m = 3: 0.48-0.56 x; the stretch form with the stretch part alone)."""
@@ -169,8 +204,13 @@ def test_fracture_energy_of_a_straight_crack(lattice):
     straight line, per unit crack area, is G_c within 5 %, for any thickness h."""
     ratios = []
     for h in (1e-3, 2e-2):
-        spec = build_specimen(scene(geometry__shapes=[{"type": "rectangle", "x": [0, 0.06], "y": [0, 0.02]}],
-                                    material__thickness=h, lattice__type=lattice))
+        spec = build_specimen(
+            scene(
+                geometry__shapes=[{"type": "rectangle", "x": [0, 0.06], "y": [0, 0.02]}],
+                material__thickness=h,
+                lattice__type=lattice,
+            )
+        )
         ratios.append(_crack_energy(spec) / (0.02 * h) / spec.material.Gc)
     print(lattice, "G/G_c =", ratios)
     assert abs(ratios[0] - 1) <= 0.05
@@ -187,11 +227,18 @@ def test_paper_eq41_stores_8h_over_3pi_delta_of_the_fracture_energy(lattice):
     for h in (1e-3, 4e-3, 2e-2):
         got = {}
         for ce in ("corrected", "paper_eq41"):
-            spec = build_specimen(scene(geometry__shapes=[{"type": "rectangle", "x": [0, 0.06], "y": [0, 0.02]}],
-                                        material__thickness=h, lattice__type=lattice, material__critical_energy=ce))
+            spec = build_specimen(
+                scene(
+                    geometry__shapes=[{"type": "rectangle", "x": [0, 0.06], "y": [0, 0.02]}],
+                    material__thickness=h,
+                    lattice__type=lattice,
+                    material__critical_energy=ce,
+                )
+            )
             got[ce] = _crack_energy(spec) / (0.02 * h) / spec.material.Gc
             assert spec.material.G_effective / spec.material.Gc == pytest.approx(
-                8 * h / (3 * math.pi * delta) if ce == "paper_eq41" else 1.0, rel=1e-12)
+                8 * h / (3 * math.pi * delta) if ce == "paper_eq41" else 1.0, rel=1e-12
+            )
         assert got["paper_eq41"] == pytest.approx(8 * h / (3 * math.pi * delta) * got["corrected"], rel=1e-12)
         assert abs(got["corrected"] - 1) <= 0.05
         if h == 1e-3:

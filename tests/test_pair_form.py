@@ -137,8 +137,9 @@ def test_pair_forms_store_the_same_energy_in_homogeneous_strain():
     centre = np.argmin(np.linalg.norm(spec.x - spec.x.mean(axis=0), axis=1))
     mats = {}
     for pt in ("auto", "rotation"):
-        sp = patch(shapes=[{"type": "rectangle", "x": [0, 0.015], "y": [0, 0.015]}], material__nu=0.3,
-                   material__pair_term=pt)
+        sp = patch(
+            shapes=[{"type": "rectangle", "x": [0, 0.015], "y": [0, 0.015]}], material__nu=0.3, material__pair_term=pt
+        )
         mats[pt] = Solver(sp, 1e-8)
     for eps in (np.array([[1e-4, 0], [0, 1e-4]]), np.array([[1e-4, 0], [0, 0]])):
         W = {}
@@ -159,8 +160,7 @@ def test_pair_forms_store_the_same_energy_in_homogeneous_strain():
 def test_stretch_form_is_stable_for_every_nu(lattice, plane, m):
     """Bloch scan: with pair_term auto the periodic lattice is stable to nu = 0.499 at
     least (the rotation form: 0.341 on the square m = 3 lattice)."""
-    assert nu_stable_max(lattice, 1e-3, m * 1e-3, "partial_area", plane, "lattice", n_k=20,
-                         pair_term="auto") >= 0.499
+    assert nu_stable_max(lattice, 1e-3, m * 1e-3, "partial_area", plane, "lattice", n_k=20, pair_term="auto") >= 0.499
 
 
 @pytest.mark.parametrize("pair_term", ["auto", "rotation"])
@@ -170,8 +170,13 @@ def test_breaking_run_at_nu_03_closes_its_energy_balance(pair_term):
     the energy as dissipated and closes its balance to 1e-4 (measured); the rotation form
     at the same nu creates energy (negative strain and dissipated energy, balance error
     about 1000 x the input), the failure this form fixes."""
-    spec = patch(shapes=[{"type": "rectangle", "x": [0, 0.02], "y": [0, 0.02]}], material__nu=0.3,
-                 material__G_c=50.0, material__E=30e9, material__pair_term=pair_term)
+    spec = patch(
+        shapes=[{"type": "rectangle", "x": [0, 0.02], "y": [0, 0.02]}],
+        material__nu=0.3,
+        material__G_c=50.0,
+        material__E=30e9,
+        material__pair_term=pair_term,
+    )
     spec.material.nu_check = False
     s = Solver(spec, 0.8 * spec.material.stable_dt())
     s.set_velocity(10.0 * (spec.x - spec.x.mean(axis=0)) / 0.01)

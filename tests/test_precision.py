@@ -55,10 +55,20 @@ def _patch_spec(x0: float, pulled: bool = False):
     over = {"geometry__shapes": [{"type": "rectangle", "x": [x0, x0 + 0.008], "y": [0.0, 0.008]}]}
     if pulled:
         over["boundary"] = [
-            {"type": "velocity", "region": {"type": "rectangle", "y": [0.007, None]}, "components": ["y"],
-             "value": 0.5, "time": {"type": "ramp", "t1": 2e-6}},
-            {"type": "velocity", "region": {"type": "rectangle", "y": [None, 0.001]}, "components": ["y"],
-             "value": -0.5, "time": {"type": "ramp", "t1": 2e-6}},
+            {
+                "type": "velocity",
+                "region": {"type": "rectangle", "y": [0.007, None]},
+                "components": ["y"],
+                "value": 0.5,
+                "time": {"type": "ramp", "t1": 2e-6},
+            },
+            {
+                "type": "velocity",
+                "region": {"type": "rectangle", "y": [None, 0.001]},
+                "components": ["y"],
+                "value": -0.5,
+                "time": {"type": "ramp", "t1": 2e-6},
+            },
             {"type": "no_fail", "region": {"type": "all"}},
         ]
     return build_specimen(scene(**over))
@@ -109,8 +119,7 @@ def _worker(path: str, precision: str):
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
     path = tmp_path_factory.mktemp("f32") / "f32.npz"
-    code = (f"import sys; sys.path.insert(0, {str(HERE)!r}); import test_precision as t; "
-            f"t._worker({str(path)!r}, 'f32')")
+    code = f"import sys; sys.path.insert(0, {str(HERE)!r}); import test_precision as t; t._worker({str(path)!r}, 'f32')"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
     with np.load(path) as z:

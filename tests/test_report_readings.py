@@ -25,12 +25,21 @@ def test_every_study_of_the_report_loads_in_both_modes():
     assert set(report.BENCHMARKS) <= set(report.STUDIES)
 
 
-@pytest.mark.parametrize("name, literal", [
-    ("crack_branching_readings", {"material.critical_energy=paper_eq41", "boundary.0.time={type: ramp, t1: 50.0e-6}",
-                                  "boundary.1.time={type: ramp, t1: 50.0e-6}"}),
-    ("notched_beam_readings", {"material.critical_energy=paper_eq41", "time.t_end=540.0e-6"}),
-    ("cylinder_readings", {"material.K_Ic=6.0e9"}),
-])
+@pytest.mark.parametrize(
+    "name, literal",
+    [
+        (
+            "crack_branching_readings",
+            {
+                "material.critical_energy=paper_eq41",
+                "boundary.0.time={type: ramp, t1: 50.0e-6}",
+                "boundary.1.time={type: ramp, t1: 50.0e-6}",
+            },
+        ),
+        ("notched_beam_readings", {"material.critical_energy=paper_eq41", "time.t_end=540.0e-6"}),
+        ("cylinder_readings", {"material.K_Ic=6.0e9"}),
+    ],
+)
 def test_readings_default_is_the_scene_and_paper_literal_the_printed_formulas(name, literal):
     sw = load_sweep(report.sweeps_dir() / f"{name}.yaml")
     by = {r.label: r for r in sw.runs}
@@ -53,16 +62,29 @@ def test_within_trend():
 
 
 def _study(values, rep, paper=None):
-    runs = [report.RunResult(label=k, status="ok", row={"energy_balance_error": 0.001}, run_dir=Path("."),
-                             reference={}, note="", values=dict(v), paper=dict((paper or {}).get(k, {})))
-            for k, v in values.items()]
+    runs = [
+        report.RunResult(
+            label=k,
+            status="ok",
+            row={"energy_balance_error": 0.001},
+            run_dir=Path("."),
+            reference={},
+            note="",
+            values=dict(v),
+            paper=dict((paper or {}).get(k, {})),
+        )
+        for k, v in values.items()
+    ]
     return report.Study(name="s", title="S", sweep=SimpleNamespace(report=rep, runs=runs), dir=Path("."), runs=runs)
 
 
 def test_readings_table_puts_default_and_paper_literal_first_with_ratios():
     vals = {"other": {"t_crack_init": 11e-6}, "paper": {"t_crack_init": 33e-6}, "default": {"t_crack_init": 18e-6}}
-    st = _study(vals, {"default": "default", "paper_literal": "paper"},
-                paper={k: {"t_crack_init": 18e-6} for k in ("other", "paper", "default")})
+    st = _study(
+        vals,
+        {"default": "default", "paper_literal": "paper"},
+        paper={k: {"t_crack_init": 18e-6} for k in ("other", "paper", "default")},
+    )
     text = report._readings_table(st)
     head = text.splitlines()[0]
     assert head.index("`default` (default)") < head.index("`paper` (paper-literal)") < head.index("`other`")
@@ -88,8 +110,16 @@ def test_identical_runs_of_several_studies_run_once_and_are_copied(tmp_path):
 
     def sweep(name, runs):
         p = tmp_path / f"{name}.yaml"
-        p.write_text(yaml.safe_dump({"name": name, "scene": str(tiny), "base": ["output.frames=1"],
-                                     "runs": [{"label": lab, "set": sets} for lab, sets in runs]}))
+        p.write_text(
+            yaml.safe_dump(
+                {
+                    "name": name,
+                    "scene": str(tiny),
+                    "base": ["output.frames=1"],
+                    "runs": [{"label": lab, "set": sets} for lab, sets in runs],
+                }
+            )
+        )
         return load_sweep(p)
 
     a = sweep("a", [("soft", ["material.E=20e9"]), ("stiff", ["material.E=40e9"])])

@@ -25,8 +25,20 @@ import yaml
 DATA = Path(__file__).parent / "data"
 LONG = DATA / "tiny_long.yaml"  # ~3350 steps, ~5 s on 2 cores
 EVERY = "500steps"
-EXACT = ("n_steps", "t_end", "t_crack_init", "crack_speed_max", "t_branch", "n_fragments", "broken_bond_fraction",
-         "crack_length_final", "n_particles", "n_bonds", "dt", "config_sha256")
+EXACT = (
+    "n_steps",
+    "t_end",
+    "t_crack_init",
+    "crack_speed_max",
+    "t_branch",
+    "n_fragments",
+    "broken_bond_fraction",
+    "crack_length_final",
+    "n_particles",
+    "n_bonds",
+    "dt",
+    "config_sha256",
+)
 ENERGY_RTOL = 1e-12
 
 
@@ -93,8 +105,12 @@ def assert_same_final_checkpoint(ref, run):
 
 
 def start(out, *extra):
-    return subprocess.Popen(cmd("scene", LONG, "--out", out, "--no-render", "--quiet", "--checkpoint-every", EVERY,
-                                *extra), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        cmd("scene", LONG, "--out", out, "--no-render", "--quiet", "--checkpoint-every", EVERY, *extra),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 HANG = 600  # [s] a guard against a hung subprocess, not a performance bound
@@ -131,8 +147,11 @@ def steps_per_row(s):
 
 
 def snapshot(folder):
-    return {str(p.relative_to(folder)): (hashlib.sha256(p.read_bytes()).hexdigest(), p.stat().st_mtime_ns)
-            for p in sorted(Path(folder).rglob("*")) if p.is_file()}
+    return {
+        str(p.relative_to(folder)): (hashlib.sha256(p.read_bytes()).hexdigest(), p.stat().st_mtime_ns)
+        for p in sorted(Path(folder).rglob("*"))
+        if p.is_file()
+    }
 
 
 @pytest.fixture(scope="module")
@@ -163,8 +182,18 @@ def test_absurd_dt_diverges_with_checkpoint_and_message(tmp_path):
     p = tmp_path / "tiny_nosafety.yaml"
     p.write_text(yaml.safe_dump(raw))
     out = tmp_path / "run"
-    r = cli("scene", p, "--set", "time.dt=1e-5", "--set", "time.allow_unstable_dt=true", "--out", out,
-            "--no-render", "--quiet")
+    r = cli(
+        "scene",
+        p,
+        "--set",
+        "time.dt=1e-5",
+        "--set",
+        "time.allow_unstable_dt=true",
+        "--out",
+        out,
+        "--no-render",
+        "--quiet",
+    )
     assert r.returncode == 3, r.stderr
     s = summary(out)
     assert s["status"] == "diverged"

@@ -54,8 +54,12 @@ def test_plate_with_a_hole_matches_fem_to_the_readme_figures(tmp_path):
     from cbpd_taichi.report import fem_check
 
     out = tmp_path / "plate"
-    r = subprocess.run(cmd("scene", "plate_hole", "--set", "output.frames=1", "--no-render", "--quiet", "--out", out),
-                       capture_output=True, text=True, timeout=900)
+    r = subprocess.run(
+        cmd("scene", "plate_hole", "--set", "output.frames=1", "--no-render", "--quiet", "--out", out),
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert r.returncode == 0, r.stderr[-3000:]
     s = summary(out)
     assert s["status"] == "ok" and s["solver"] == "adr" and s["n_steps"] == 1000
@@ -75,9 +79,26 @@ def test_plate_with_a_hole_matches_fem_to_the_readme_figures(tmp_path):
 def test_notched_beam_in_f32_matches_f64_to_the_readme_figure(tmp_path):
     """Both precisions as separate command-line runs, side by side (one core each)."""
     runs = {p: tmp_path / p for p in ("f32", "f64")}
-    procs = {p: subprocess.Popen(cmd("scene", "notched_beam", "--precision", p, "--no-render", "--quiet",
-                                     "--set", "output.frames=2", "--out", d), stdout=subprocess.PIPE,
-                                 stderr=subprocess.PIPE, text=True) for p, d in runs.items()}
+    procs = {
+        p: subprocess.Popen(
+            cmd(
+                "scene",
+                "notched_beam",
+                "--precision",
+                p,
+                "--no-render",
+                "--quiet",
+                "--set",
+                "output.frames=2",
+                "--out",
+                d,
+            ),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for p, d in runs.items()
+    }
     for p, proc in procs.items():
         _, err = proc.communicate(timeout=1200)
         assert proc.returncode == 0, (p, err[-3000:])

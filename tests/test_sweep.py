@@ -24,16 +24,16 @@ RUNS = [("soft", ["material.E=25e9"]), ("tough", ["material.G_c=8.0"])]
 
 
 def write_sweep(path: Path, runs=RUNS, base=BASE, name="tiny_pair", extra=None) -> Path:
-    doc = {"name": name, "scene": str(TINY), "base": base,
-           "runs": [{"label": lab, "set": sets} for lab, sets in runs]}
+    doc = {"name": name, "scene": str(TINY), "base": base, "runs": [{"label": lab, "set": sets} for lab, sets in runs]}
     doc.update(extra or {})
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     return path
 
 
 def cli(*args):
-    return subprocess.run([sys.executable, "-m", "cbpd_taichi", *map(str, args)], capture_output=True, text=True,
-                          timeout=600)
+    return subprocess.run(
+        [sys.executable, "-m", "cbpd_taichi", *map(str, args)], capture_output=True, text=True, timeout=600
+    )
 
 
 @pytest.fixture(scope="module")
@@ -45,8 +45,12 @@ def by_hand(tmp_path_factory):
         args = ["scene", TINY, "--out", root / label, "--no-render", "--quiet"]
         for s in BASE + sets:
             args += ["--set", s]
-        procs[label] = subprocess.Popen([sys.executable, "-m", "cbpd_taichi", *map(str, args)],
-                                        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        procs[label] = subprocess.Popen(
+            [sys.executable, "-m", "cbpd_taichi", *map(str, args)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
     out = {}
     for label, p in procs.items():
         _, err = p.communicate(timeout=600)
@@ -116,8 +120,9 @@ def test_invalid_override_is_refused_before_anything_runs(tmp_path, capsys):
     assert "run 'typo'" in msg and "material.nuu" in msg and "did you mean 'nu'" in msg
     assert not out.exists()  # nothing ran, nothing was written
     # a value the model refuses (beyond the rotation form's stability limit) names its run, key and override
-    f2 = write_sweep(tmp_path / "bad2.yaml", runs=[("unstable", ["material.nu=0.45", "material.pair_term=rotation"]),
-                                                     ("good", [])])
+    f2 = write_sweep(
+        tmp_path / "bad2.yaml", runs=[("unstable", ["material.nu=0.45", "material.pair_term=rotation"]), ("good", [])]
+    )
     with pytest.raises(SweepFileError) as e:
         run_sweep(f2, out, quiet=True)
     assert "run 'unstable'" in str(e.value) and "nu" in str(e.value) and "material.nu=0.45" in str(e.value)
@@ -137,18 +142,30 @@ def test_sweep_file_structure(tmp_path):
     grid = write_sweep(tmp_path / "grid.yaml", extra={"grid": {"material.E": [20e9, 40e9], "lattice.dx": [0.0005]}})
     sw = load_sweep(grid)
     # runs x grid points, in file order, labels from the values
-    assert [r.label for r in sw.runs] == ["soft_E=2e+10_dx=0.0005", "soft_E=4e+10_dx=0.0005",
-                                          "tough_E=2e+10_dx=0.0005", "tough_E=4e+10_dx=0.0005"]
-    assert sw.runs[1].overrides == ["output.frames=2", "material.E=25e9", "material.E=40000000000.0",
-                                    "lattice.dx=0.0005"]
+    assert [r.label for r in sw.runs] == [
+        "soft_E=2e+10_dx=0.0005",
+        "soft_E=4e+10_dx=0.0005",
+        "tough_E=2e+10_dx=0.0005",
+        "tough_E=4e+10_dx=0.0005",
+    ]
+    assert sw.runs[1].overrides == [
+        "output.frames=2",
+        "material.E=25e9",
+        "material.E=40000000000.0",
+        "lattice.dx=0.0005",
+    ]
     q = write_sweep(tmp_path / "q.yaml", extra={"quick": ["time.t_end=2e-6"]})
     assert load_sweep(q).runs[0].overrides[-1] == "material.E=25e9"
-    assert load_sweep(q, quick=True, extra=["output.frames=1"]).runs[0].overrides[-2:] == \
-        ["time.t_end=2e-6", "output.frames=1"]
-    for doc, key in (({"runs": [{"label": "a", "sett": []}]}, "runs[0].sett"),
-                     ({"runs": [{"label": "a b"}]}, "runs[0].label"),
-                     ({"runs": [{"label": "a"}, {"label": "a"}]}, "twice"),
-                     ({"runz": []}, "did you mean 'runs'")):
+    assert load_sweep(q, quick=True, extra=["output.frames=1"]).runs[0].overrides[-2:] == [
+        "time.t_end=2e-6",
+        "output.frames=1",
+    ]
+    for doc, key in (
+        ({"runs": [{"label": "a", "sett": []}]}, "runs[0].sett"),
+        ({"runs": [{"label": "a b"}]}, "runs[0].label"),
+        ({"runs": [{"label": "a"}, {"label": "a"}]}, "twice"),
+        ({"runz": []}, "did you mean 'runs'"),
+    ):
         p = tmp_path / "x.yaml"
         p.write_text(yaml.safe_dump({"name": "x", "scene": str(TINY), **doc}))
         with pytest.raises(SweepFileError, match=key.replace("[", r"\[").replace("]", r"\]")):
@@ -167,25 +184,58 @@ def test_trend_checks():
 def test_report_on_two_tiny_studies(tmp_path):
     require_module("matplotlib")
     require_module("skfem")
-    speed = {"claim": "stiffer: faster crack", "quantity": "crack_speed_max", "runs": ["soft", "stiff"],
-             "expect": "increasing"}
-    a = write_sweep(tmp_path / "tiny_e.yaml", name="tiny_e", runs=[("soft", ["material.E=20e9"]),
-                                                                   ("stiff", ["material.E=40e9"])],
-                    extra={"report": {"title": "Tiny, E", "c_R": 2000.0, "trends": [speed],
-                                      "quantities": ["t_crack_init", "crack_speed_max", "speed_over_c_R", "t_edge"],
-                                      "edge": {"axis": "x", "value": 0.02, "tol": 0.002}}})
+    speed = {
+        "claim": "stiffer: faster crack",
+        "quantity": "crack_speed_max",
+        "runs": ["soft", "stiff"],
+        "expect": "increasing",
+    }
+    a = write_sweep(
+        tmp_path / "tiny_e.yaml",
+        name="tiny_e",
+        runs=[("soft", ["material.E=20e9"]), ("stiff", ["material.E=40e9"])],
+        extra={
+            "report": {
+                "title": "Tiny, E",
+                "c_R": 2000.0,
+                "trends": [speed],
+                "quantities": ["t_crack_init", "crack_speed_max", "speed_over_c_R", "t_edge"],
+                "edge": {"axis": "x", "value": 0.02, "tol": 0.002},
+            }
+        },
+    )
     doc = yaml.safe_load(a.read_text())
     doc["runs"][0]["reference"] = {"t_crack_init": 1.0e-6, "crack_speed_max": 20000.0}
     a.write_text(yaml.safe_dump(doc))
-    b = write_sweep(tmp_path / "tiny_gc.yaml", name="tiny_gc", runs=[("low", ["material.G_c=3.0"]),
-                                                                     ("high", ["material.G_c=12.0"])],
-                    extra={"report": {"title": "Tiny, G_c", "quantities": ["t_crack_init", "n_fragments"],
-                                      "trends": [{"claim": "tougher: later initiation", "quantity": "t_crack_init",
-                                                  "runs": ["low", "high"], "expect": "increasing"}]}})
+    b = write_sweep(
+        tmp_path / "tiny_gc.yaml",
+        name="tiny_gc",
+        runs=[("low", ["material.G_c=3.0"]), ("high", ["material.G_c=12.0"])],
+        extra={
+            "report": {
+                "title": "Tiny, G_c",
+                "quantities": ["t_crack_init", "n_fragments"],
+                "trends": [
+                    {
+                        "claim": "tougher: later initiation",
+                        "quantity": "t_crack_init",
+                        "runs": ["low", "high"],
+                        "expect": "increasing",
+                    }
+                ],
+            }
+        },
+    )
     out = tmp_path / "repro"
     # a coarse plate with a hole (2 mm, 300 ADR steps) and a coarse FEM: checks the pipeline, not the accuracy
-    coarse = ["lattice.dx=0.002", "horizon.delta=0.00603", "geometry.shapes.0.y=[-0.006, 0.056]",
-              "time.adr_steps=300", "time.t_end=300", "output.history_every=30"]
+    coarse = [
+        "lattice.dx=0.002",
+        "horizon.delta=0.00603",
+        "geometry.shapes.0.y=[-0.006, 0.056]",
+        "time.adr_steps=300",
+        "time.t_end=300",
+        "output.history_every=30",
+    ]
     path = report.reproduce(out, workers=2, quick=True, studies=[a, b], fem_h=0.005, plate_extra=coarse, quiet=True)
     text = path.read_text()
     assert "| run | quantity | paper | this code | ratio |" in text
@@ -193,8 +243,13 @@ def test_report_on_two_tiny_studies(tmp_path):
     assert "stiffer: faster crack" in text and "tougher: later initiation" in text
     assert "Plate with a hole against FEM" in text and "The whole reproduction took" in text
     assert "Where this code disagrees with the paper, and why" in text
-    for name in ("tiny_e_crack_speed.png", "tiny_e_energies.png", "tiny_e_damage.png", "tiny_gc_damage.png",
-                 "plate_hole_fem.png"):
+    for name in (
+        "tiny_e_crack_speed.png",
+        "tiny_e_energies.png",
+        "tiny_e_damage.png",
+        "tiny_gc_damage.png",
+        "plate_hole_fem.png",
+    ):
         p = out / "figures" / name
         assert p.is_file() and p.stat().st_size > 5000, name
         assert f"figures/{name}" in text
@@ -209,7 +264,8 @@ def test_report_on_two_tiny_studies(tmp_path):
     assert set(fem["relative_l2"]) >= {"ux", "uy"} and all(math.isfinite(fem["relative_l2"][k]) for k in ("ux", "uy"))
     # a second call reuses the finished sweeps
     t = (out / "sweeps" / "tiny_e" / "sweep.csv").stat().st_mtime_ns
-    report.reproduce(out, workers=2, quick=True, studies=[a, b], fem_h=0.005, plate_extra=coarse, quiet=True,
-                     figures=False)
+    report.reproduce(
+        out, workers=2, quick=True, studies=[a, b], fem_h=0.005, plate_extra=coarse, quiet=True, figures=False
+    )
     assert (out / "sweeps" / "tiny_e" / "sweep.csv").stat().st_mtime_ns == t
     assert "reused" in (out / "report.md").read_text()

@@ -24,9 +24,9 @@ def test_every_test_file_is_in_exactly_one_tier():
 
 def test_markers_are_registered_and_strict():
     text = (ROOT / "pyproject.toml").read_text()
-    ini = text[text.index("[tool.pytest.ini_options]"):]
-    block = ini[ini.index("markers = ["):]
-    names = set(re.findall(r'^\s*"(\w+):', block[:block.index("\n]")], re.M))
+    ini = text[text.index("[tool.pytest.ini_options]") :]
+    block = ini[ini.index("markers = [") :]
+    names = set(re.findall(r'^\s*"(\w+):', block[: block.index("\n]")], re.M))
     assert {"unit", "physics", "scenes", "cli", "slow"} <= names
     assert set(conftest.TIERS) <= names
     assert re.search(r'^addopts = ".*--strict-markers', ini, re.M)
@@ -66,3 +66,15 @@ def test_ci_script_fails_when_apt_get_fails():
     r = subprocess.run(["bash", str(ROOT / ".ci" / "run")], capture_output=True, text=True, env=env, timeout=120)
     assert r.returncode != 0, r.stdout + r.stderr
     assert "apt-get" in r.stderr and "Vulkan" in r.stderr
+
+
+def test_the_tree_is_ruff_formatted_and_lint_clean():
+    """CI keeps the tree as `ruff format` and `ruff check` leave it (ruff is in the test extra)."""
+    import shutil
+    import subprocess
+
+    ruff = shutil.which("ruff")
+    helpers.require(ruff is not None, "ruff (pip install ruff)")
+    for args in (["format", "--check", "--quiet"], ["check", "--quiet"]):
+        done = subprocess.run([ruff, *args, str(ROOT)], capture_output=True, text=True)
+        assert done.returncode == 0, f"ruff {' '.join(args)}:\n{done.stdout}{done.stderr}"

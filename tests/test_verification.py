@@ -87,7 +87,7 @@ def test_crack_tip_follows_the_connected_crack_only():
 def test_separation_dissipates_gc_times_area(kind):
     """A bar pulled apart slowly across one plane dissipates G_c h W within 5 %."""
     c = Q["separation"]
-    (width, safety), = c["runs"]
+    ((width, safety),) = c["runs"]
     r = V.separation(kind, dx=c["dx"], width=width, front_speed=c["front_speed"], safety=safety)
     print(_summary(r))
     assert r["status"] == "ok", _summary(r)
@@ -115,7 +115,7 @@ def test_edge_crack_initiates_at_k_ic(kind):
     """Coarse lattice (dx = 2 mm, a / delta = 3): the mean initiation load over four tip
     positions within a cell is sigma_LEFM within 15 %; the largest bond energy is at the tip;
     R is quadratic in the load (a copy of a plate at 1.2 x its load has 1.44 x its R, 1 %)."""
-    (dx, _), = Q["lefm"]["runs"]
+    ((dx, _),) = Q["lefm"]["runs"]
     r = V.lefm_initiation(kind, dx=dx, width=Q["lefm"]["width"], check_quadratic=True)
     print(_summary(r), [(row["f"], round(row["ratio"], 4)) for row in r["rows"]])
     assert r["converged"]
@@ -128,8 +128,10 @@ def test_edge_crack_initiates_at_k_ic(kind):
 @pytest.mark.parametrize("kind", KINDS)
 def test_edge_crack_initiation_approaches_lefm_on_refinement(kind):
     """dx = 2 mm and 1 mm (a / delta = 3 and 6): both within 15 %, the finer closer to 1."""
-    coarse, fine = (V.lefm_initiation(kind, dx=dx, width=V.FULL["lefm"]["width"], check_quadratic=False)
-                    for dx, _ in V.FULL["lefm"]["runs"])
+    coarse, fine = (
+        V.lefm_initiation(kind, dx=dx, width=V.FULL["lefm"]["width"], check_quadratic=False)
+        for dx, _ in V.FULL["lefm"]["runs"]
+    )
     assert coarse["dx"] > fine["dx"]
     print(coarse["mean_ratio"], fine["mean_ratio"])
     for r in (coarse, fine):
@@ -143,7 +145,7 @@ def test_edge_crack_initiation_approaches_lefm_on_refinement(kind):
 @functools.cache
 def _strip(kind: str) -> dict:
     c = Q["dynamic"]
-    (load, safety), = c["runs"]
+    ((load, safety),) = c["runs"]
     r = V.dynamic_propagation(kind, dx=c["dx"], height=c["height"], length=c["length"], load=load, safety=safety)
     print(_summary(r))
     return r
@@ -167,10 +169,13 @@ def test_strip_crack_takes_no_more_energy_than_the_strip_supplies(kind):
     assert r["flux_ratio"] <= 1 + BANDS["flux"], _summary(r)
 
 
-@pytest.mark.xfail(strict=True, reason="measured: PD strip cracks run at 1.4-2.5 x the speed Freund's "
-                   "G_avail (1 - v/c_R) = G_c gives (docs/verification/report.md, section 3: in a strip under "
-                   "fixed grips the flux to a steady tip is G_avail at any speed, so the equation of motion of a "
-                   "crack in an unbounded body does not select the speed); strict: a pass is news")
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured: PD strip cracks run at 1.4-2.5 x the speed Freund's "
+    "G_avail (1 - v/c_R) = G_c gives (docs/verification/report.md, section 3: in a strip under "
+    "fixed grips the flux to a steady tip is G_avail at any speed, so the equation of motion of a "
+    "crack in an unbounded body does not select the speed); strict: a pass is news",
+)
 @pytest.mark.parametrize("kind", KINDS)
 def test_strip_crack_speed_against_freund(kind):
     """Freund's equation of motion G_avail (1 - v / c_R) = G_c: steady speed within 20 % (the

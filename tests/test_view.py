@@ -28,8 +28,24 @@ def _parser():
 
 
 def test_parser_arguments_and_defaults():
-    a = _parser().parse_args(["view", "tiny", "--set", "a.b=1", "--set", "c=2", "--arch", "cpu", "--t-end", "2e-6",
-                              "--steps-per-frame", "7", "--size", "800x450"])
+    a = _parser().parse_args(
+        [
+            "view",
+            "tiny",
+            "--set",
+            "a.b=1",
+            "--set",
+            "c=2",
+            "--arch",
+            "cpu",
+            "--t-end",
+            "2e-6",
+            "--steps-per-frame",
+            "7",
+            "--size",
+            "800x450",
+        ]
+    )
     assert a.scene == "tiny" and a.set == ["a.b=1", "c=2"] and a.arch == "cpu" and a.t_end == 2e-6
     assert a.steps_per_frame == 7 and a.size == (800, 450) and a.func is view.main_view
     d = _parser().parse_args(["view", "tiny"])
@@ -58,8 +74,7 @@ def test_no_display_exits_2_with_headless_command_and_no_taichi(tmp_path):
         "print('TAICHI_IMPORTED' if 'taichi' in sys.modules else 'NO_TAICHI')\n"
         "sys.exit(rc)\n"
     )
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, env=env,
-                       timeout=60)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, env=env, timeout=60)
     assert r.returncode == 2, r.stdout + r.stderr
     assert "NO_TAICHI" in r.stdout  # refused before importing (let alone starting) Taichi
     assert "display" in r.stderr.lower()
@@ -69,11 +84,20 @@ def test_no_display_exits_2_with_headless_command_and_no_taichi(tmp_path):
 
 
 def test_bad_scene_is_reported_before_the_display_check(tmp_path):
-    r = subprocess.run([sys.executable, "-c", "import argparse, sys; from cbpd_taichi import view; "
-                        "sys.exit(view.main_view(argparse.Namespace(scene='no_such_scene', set=None, arch='cpu', "
-                        "t_end=None, steps_per_frame=None, size=None)))"],
-                       capture_output=True, text=True, cwd=tmp_path, timeout=60,
-                       env={**os.environ, "PYTHONPATH": str(ROOT)})
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "import argparse, sys; from cbpd_taichi import view; "
+            "sys.exit(view.main_view(argparse.Namespace(scene='no_such_scene', set=None, arch='cpu', "
+            "t_end=None, steps_per_frame=None, size=None)))",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=60,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
     assert r.returncode == 2 and "error" in r.stderr and "no_such_scene" in r.stderr
 
 
@@ -102,8 +126,16 @@ def tiny():
 def viewer(tiny, tmp_path):
     scene, spec, solver = tiny
     solver.reset_state()
-    return view.Viewer(solver, spec, name=scene["name"], t_end=scene["time"]["t_end"], size=SIZE,
-                       steps_per_frame=SPF, magnification=scene["output"]["magnification"], out_dir=tmp_path)
+    return view.Viewer(
+        solver,
+        spec,
+        name=scene["name"],
+        t_end=scene["time"]["t_end"],
+        size=SIZE,
+        steps_per_frame=SPF,
+        magnification=scene["output"]["magnification"],
+        out_dir=tmp_path,
+    )
 
 
 def test_play_pause_and_advance(viewer):

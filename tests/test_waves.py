@@ -120,8 +120,15 @@ def test_long_wave_limit_is_the_continuum_p_wave_speed(plate, direction):
     eff = m.effective()
     C11, C12, C44 = eff["C11"], eff["C12"], eff["C44"]
     # acoustic tensor of a cubic (square-symmetric) medium along n
-    A = np.array([[C11 * n[0] ** 2 + C44 * n[1] ** 2, (C12 + C44) * n[0] * n[1]],
-                  [(C12 + C44) * n[0] * n[1], C11 * n[1] ** 2 + C44 * n[0] ** 2]]) / m.rho
+    A = (
+        np.array(
+            [
+                [C11 * n[0] ** 2 + C44 * n[1] ** 2, (C12 + C44) * n[0] * n[1]],
+                [(C12 + C44) * n[0] * n[1], C11 * n[1] ** 2 + C44 * n[0] ** 2],
+            ]
+        )
+        / m.rho
+    )
     want = np.sqrt(np.linalg.eigvalsh(A))
     np.testing.assert_allclose(speeds, want, rtol=1e-6)
     if direction == 0.0:

@@ -36,8 +36,22 @@ ROOT = Path(__file__).resolve().parent.parent
 def run_scene(scene: str, precision: str, out: Path, root: Path, sets: list[str], arch: str) -> dict:
     """Run one precision in a subprocess; returns summary, last state and wall time."""
     out.mkdir(parents=True, exist_ok=True)
-    cmd = [sys.executable, "-m", "cbpd_taichi", "scene", scene, "--precision", precision, "--arch", arch,
-           "--no-render", "--quiet", "--force", "--out", str(out)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "cbpd_taichi",
+        "scene",
+        scene,
+        "--precision",
+        precision,
+        "--arch",
+        arch,
+        "--no-render",
+        "--quiet",
+        "--force",
+        "--out",
+        str(out),
+    ]
     for s in sets:
         cmd += ["--set", s]
     t0 = time.perf_counter()
@@ -97,9 +111,14 @@ def compare(r64: dict, r32: dict) -> dict:
         if r["returncode"] != 0 or "summary" not in r or "u" not in r:
             out["ok_runs"] = False
             out.setdefault("failed", []).append(
-                {"precision": r["precision"], "returncode": r["returncode"],
-                 "status": r.get("summary", {}).get("status"), "message": r.get("summary", {}).get("message"),
-                 "log": r["log"]})
+                {
+                    "precision": r["precision"],
+                    "returncode": r["returncode"],
+                    "status": r.get("summary", {}).get("status"),
+                    "message": r.get("summary", {}).get("message"),
+                    "log": r["log"],
+                }
+            )
     if not out["ok_runs"]:
         return out
     s64, s32 = r64["summary"], r32["summary"]
@@ -113,13 +132,18 @@ def compare(r64: dict, r32: dict) -> dict:
     t64, t32 = s64.get("t_crack_init"), s32.get("t_crack_init")
     starts = [t for t in (t64, t32) if t is not None]
     out["before_crack"] = before_crack(r64, r32, min(starts) if starts else math.inf)
-    out["t_crack_init"] = {"f64": t64, "f32": t32, "diff_s": None if None in (t64, t32) else t32 - t64,
-                           "rel": _rel(t32, t64)}
-    for key in ("crack_speed_max", "crack_length_final", "broken_bond_fraction", "energy_balance_error",
-                "n_steps"):
+    out["t_crack_init"] = {
+        "f64": t64,
+        "f32": t32,
+        "diff_s": None if None in (t64, t32) else t32 - t64,
+        "rel": _rel(t32, t64),
+    }
+    for key in ("crack_speed_max", "crack_length_final", "broken_bond_fraction", "energy_balance_error", "n_steps"):
         out[key] = {"f64": s64.get(key), "f32": s32.get(key), "rel": _rel(s32.get(key), s64.get(key))}
-    out["energy"] = {k: {"f64": s64["energy"][k], "f32": s32["energy"][k],
-                         "rel": _rel(s32["energy"][k], s64["energy"][k])} for k in s64["energy"]}
+    out["energy"] = {
+        k: {"f64": s64["energy"][k], "f32": s32["energy"][k], "rel": _rel(s32["energy"][k], s64["energy"][k])}
+        for k in s64["energy"]
+    }
     out["wall_s"] = {"f64": r64["wall_s"], "f32": r32["wall_s"]}  # None for a reused run
     out["solver_wall_s"] = {"f64": s64["wall_time_s"], "f32": s32["wall_time_s"]}
     return out
@@ -132,10 +156,13 @@ def main(argv=None) -> int:
     p.add_argument("--arch", default="cpu")
     p.add_argument("--out", default=None, help="folder for the two runs (default: a temporary folder)")
     p.add_argument("--tol", type=float, default=0.01, help="relative tolerance of both figures (default 0.01)")
-    p.add_argument("--package-root", default=str(ROOT),
-                   help="checkout whose cbpd_taichi is run (default this one)")
-    p.add_argument("--reference", default=None, metavar="RUN_DIR",
-                   help="reuse this finished f64 run folder instead of running f64 again")
+    p.add_argument("--package-root", default=str(ROOT), help="checkout whose cbpd_taichi is run (default this one)")
+    p.add_argument(
+        "--reference",
+        default=None,
+        metavar="RUN_DIR",
+        help="reuse this finished f64 run folder instead of running f64 again",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     args = p.parse_args(argv)
 
@@ -162,16 +189,19 @@ def main(argv=None) -> int:
     else:
         us = lambda v: "-" if v is None else f"{v * 1e6:.2f} us"  # noqa: E731
         print(f"{args.scene}: f64 vs f32 ({base})")
-        print(f"  final displacement: relative L2 difference {c['u_rel_l2']:.3e} "
-              f"(max-norm {c['u_rel_max']:.3e}; intact particles only {c['u_rel_l2_intact']:.3e}); "
-              f"mean |damage difference| {c['damage_l1_mean']:.3e}")
+        print(
+            f"  final displacement: relative L2 difference {c['u_rel_l2']:.3e} "
+            f"(max-norm {c['u_rel_max']:.3e}; intact particles only {c['u_rel_l2_intact']:.3e}); "
+            f"mean |damage difference| {c['damage_l1_mean']:.3e}"
+        )
         bc = c["before_crack"]
         if bc:
-            print(f"  displacement before the crack (t = {bc['t'] * 1e6:.1f} us): relative L2 difference "
-                  f"{bc['u_rel_l2']:.3e}")
+            print(
+                f"  displacement before the crack (t = {bc['t'] * 1e6:.1f} us): relative L2 difference "
+                f"{bc['u_rel_l2']:.3e}"
+            )
         rel = "-" if t["rel"] is None else f"{t['rel']:.2%}"
-        print(f"  crack initiation: f64 {us(t['f64'])}, f32 {us(t['f32'])}, difference "
-              f"{us(t['diff_s'])} ({rel})")
+        print(f"  crack initiation: f64 {us(t['f64'])}, f32 {us(t['f32'])}, difference {us(t['diff_s'])} ({rel})")
         for k in ("crack_speed_max", "crack_length_final", "broken_bond_fraction", "energy_balance_error"):
             v = c[k]
             print(f"  {k}: f64 {v['f64']:.6g}, f32 {v['f32']:.6g}")

@@ -69,9 +69,17 @@ def elastic(kind: str) -> dict:
     mu = E_MOD / (2 * (1 + nu))
     c11 = lam + 2 * mu
     cs, cp = math.sqrt(mu / RHO), math.sqrt(c11 / RHO)
-    return {"nu": nu, "lam": lam, "mu": mu, "C11": c11, "E_prime": E_MOD / (1 - nu * nu),
-            "K_Ic": math.sqrt(G_C * E_MOD / (1 - nu * nu)), "c_s": cs, "c_p": cp,
-            "c_R": rayleigh_speed(cs, cp)}
+    return {
+        "nu": nu,
+        "lam": lam,
+        "mu": mu,
+        "C11": c11,
+        "E_prime": E_MOD / (1 - nu * nu),
+        "K_Ic": math.sqrt(G_C * E_MOD / (1 - nu * nu)),
+        "c_s": cs,
+        "c_p": cp,
+        "c_R": rayleigh_speed(cs, cp),
+    }
 
 
 def rayleigh_speed(cs: float, cp: float) -> float:
@@ -124,8 +132,16 @@ def _finite(e: dict) -> bool:
 # ----------------------------------------------------------------------------- 1. separation
 
 
-def separation_scene(kind: str, *, dx: float = 1e-3, width: float = 0.12, front_speed: float = 100.0,
-                     v0: float = 0.05, ramp: float = 20e-6, safety: float = 0.8) -> dict:
+def separation_scene(
+    kind: str,
+    *,
+    dx: float = 1e-3,
+    width: float = 0.12,
+    front_speed: float = 100.0,
+    v0: float = 0.05,
+    ramp: float = 20e-6,
+    safety: float = 0.8,
+) -> dict:
     """A bar x in [-(2M) dx, (2M) dx] (the pull direction), y in [0, width] [m].
 
     * Breakable band |x| < (M + 1/4) dx: every bond crossing the plane x = 0 has both ends in
@@ -146,8 +162,9 @@ def separation_scene(kind: str, *, dx: float = 1e-3, width: float = 0.12, front_
     from cbpd_taichi.material import Material
 
     mat_d = material(kind)
-    mat = Material(E=E_MOD, nu=mat_d.get("nu"), rho=RHO, thickness=THICK, delta=M * dx, dx=dx,
-                   G_c=G_C, model=mat_d["model"])
+    mat = Material(
+        E=E_MOD, nu=mat_d.get("nu"), rho=RHO, thickness=THICK, delta=M * dx, dx=dx, G_c=G_C, model=mat_d["model"]
+    )
     # critical stretch of the longest bond (stretch part of the criterion), strain between
     # the innermost grip columns at +-(M + 1/2) dx: the half-opening at first failure
     s_c = math.sqrt(2 * mat.w_c / (mat.c_n * M * dx))
@@ -159,20 +176,40 @@ def separation_scene(kind: str, *, dx: float = 1e-3, width: float = 0.12, front_
         vk = v0 / (1 + y / ell)
         for sgn in (-1.0, 1.0):
             xr = [None, -half_band] if sgn < 0 else [half_band, None]
-            bcs.append({"type": "velocity", "components": ["x"], "value": sgn * vk,
-                        "region": {"type": "rectangle", "x": xr, "y": [(k + 0.1) * dx, (k + 0.9) * dx]},
-                        "time": {"type": "ramp", "t1": ramp}})
-    bcs += [{"type": "no_fail", "region": {"type": "rectangle", "x": [None, -half_band]}},
-            {"type": "no_fail", "region": {"type": "rectangle", "x": [half_band, None]}}]
+            bcs.append(
+                {
+                    "type": "velocity",
+                    "components": ["x"],
+                    "value": sgn * vk,
+                    "region": {"type": "rectangle", "x": xr, "y": [(k + 0.1) * dx, (k + 0.9) * dx]},
+                    "time": {"type": "ramp", "t1": ramp},
+                }
+            )
+    bcs += [
+        {"type": "no_fail", "region": {"type": "rectangle", "x": [None, -half_band]}},
+        {"type": "no_fail", "region": {"type": "rectangle", "x": [half_band, None]}},
+    ]
     t_end = t0 * (1 + width / ell) * 1.5 + 50e-6
-    return {"name": f"separation_{kind}", "geometry": {"shapes": [{"type": "rectangle", "x": [-half, half],
-                                                                  "y": [0.0, width]}]},
-            "lattice": {"type": "square", "dx": dx}, "horizon": {"m": M}, "material": material(kind),
-            "boundary": bcs, "time": {"t_end": t_end, "safety": safety}}
+    return {
+        "name": f"separation_{kind}",
+        "geometry": {"shapes": [{"type": "rectangle", "x": [-half, half], "y": [0.0, width]}]},
+        "lattice": {"type": "square", "dx": dx},
+        "horizon": {"m": M},
+        "material": material(kind),
+        "boundary": bcs,
+        "time": {"t_end": t_end, "safety": safety},
+    }
 
 
-def separation(kind: str, *, dx: float = 1e-3, width: float = 0.12, front_speed: float = 100.0,
-               safety: float = 0.8, sample_every: int = 50) -> dict:
+def separation(
+    kind: str,
+    *,
+    dx: float = 1e-3,
+    width: float = 0.12,
+    front_speed: float = 100.0,
+    safety: float = 0.8,
+    sample_every: int = 50,
+) -> dict:
     """Pull the bar of :func:`separation_scene` apart; the dissipated energy once every bond
     crossing x = 0 is broken (plus a settling time of 20 % and 20 us), over G_c h W.
 
@@ -227,17 +264,28 @@ def separation(kind: str, *, dx: float = 1e-3, width: float = 0.12, front_speed:
             front = 0.8 * width / (t90 - t10)
     released = float(e_bond[broken & first].sum())
     return {
-        "kind": kind, "dx": dx, "width": width, "safety": safety, "dt": sim.dt, "n": spec.n, "status": status,
+        "kind": kind,
+        "dx": dx,
+        "width": width,
+        "safety": safety,
+        "dt": sim.dt,
+        "n": spec.n,
+        "status": status,
         "ratio": e["dissipated"] / g_ref,
         "crossing_sum_ratio": float(e_bond[cross].sum()) / g_ref,
         "released_over_criterion": e["dissipated"] / released if released > 0 else float("nan"),
-        "broken_crossing": int((broken & cross).sum()), "n_crossing": n_cross,
+        "broken_crossing": int((broken & cross).sum()),
+        "n_crossing": n_cross,
         "broken_other": int((broken & first & ~cross).sum()),
         "other_criterion_ratio": float(e_bond[broken & first & ~cross].sum()) / g_ref,
-        "front_speed": front, "t_separated": t_sep, "steps": sim.solver.n_steps,
+        "front_speed": front,
+        "t_separated": t_sep,
+        "steps": sim.solver.n_steps,
         "balance": (e["external_work"] - e["kinetic"] - e["strain"] - e["dissipated"]) / e["external_work"]
-        if e["external_work"] > 0 else float("nan"),
-        "wall_s": time.time() - t_wall, "history": hist,
+        if e["external_work"] > 0
+        else float("nan"),
+        "wall_s": time.time() - t_wall,
+        "history": hist,
     }
 
 
@@ -291,10 +339,19 @@ def bond_release(kind: str, *, eps: float = 1e-3, dx: float = 1e-3) -> dict:
     # bond_energy_ratio() reports them as 0, while with k_t < 0 their removal can release a
     # negative energy (their pair terms are negative)
     big = cr > 1e-3 * cr.max()
-    return {"kind": kind, "eps": eps, "n_bonds": len(cr), "critical_bond": orient[k],
-            "critical": float(rel[k] / cr[k]), "family": float(rel[big].sum() / cr[big].sum()),
-            "max_single": float((rel[big] / cr[big]).max()), "min_single": float((rel[big] / cr[big]).min()),
-            "released": rel.tolist(), "criterion": cr.tolist(), "bonds": orient}
+    return {
+        "kind": kind,
+        "eps": eps,
+        "n_bonds": len(cr),
+        "critical_bond": orient[k],
+        "critical": float(rel[k] / cr[k]),
+        "family": float(rel[big].sum() / cr[big].sum()),
+        "max_single": float((rel[big] / cr[big]).max()),
+        "min_single": float((rel[big] / cr[big]).min()),
+        "released": rel.tolist(),
+        "criterion": cr.tolist(),
+        "bonds": orient,
+    }
 
 
 # ----------------------------------------------------------------------------- 2. LEFM initiation
@@ -313,13 +370,29 @@ def sent_scene(kind: str, *, dx: float, width: float, cracks: list, height: floa
         shapes.append({"type": "rectangle", "x": [x0, x0 + width], "y": [0.0, height]})
         crk.append({"from": [x0 - dx, height / 2], "to": [x0 + a, height / 2]})
         xr = [x0 - 0.5 * dx, x0 + width + 0.5 * dx]
-        bcs += [{"type": "traction", "region": {"type": "rectangle", "x": xr, "y": [height - dx, None]},
-                 "value": [0.0, sg], "time": {"type": "ramp", "t1": 100.0}},
-                {"type": "traction", "region": {"type": "rectangle", "x": xr, "y": [None, dx]},
-                 "value": [0.0, -sg], "time": {"type": "ramp", "t1": 100.0}}]
-    return {"name": f"sent_{kind}", "geometry": {"shapes": shapes, "cracks": crk},
-            "lattice": {"type": "square", "dx": dx, "origin": [0.5 * dx, 0.5 * dx]}, "horizon": {"m": M},
-            "material": material(kind), "boundary": bcs, "time": {"solver": "adr", "t_end": 1.0, "adr_steps": 1}}
+        bcs += [
+            {
+                "type": "traction",
+                "region": {"type": "rectangle", "x": xr, "y": [height - dx, None]},
+                "value": [0.0, sg],
+                "time": {"type": "ramp", "t1": 100.0},
+            },
+            {
+                "type": "traction",
+                "region": {"type": "rectangle", "x": xr, "y": [None, dx]},
+                "value": [0.0, -sg],
+                "time": {"type": "ramp", "t1": 100.0},
+            },
+        ]
+    return {
+        "name": f"sent_{kind}",
+        "geometry": {"shapes": shapes, "cracks": crk},
+        "lattice": {"type": "square", "dx": dx, "origin": [0.5 * dx, 0.5 * dx]},
+        "horizon": {"m": M},
+        "material": material(kind),
+        "boundary": bcs,
+        "time": {"solver": "adr", "t_end": 1.0, "adr_steps": 1},
+    }
 
 
 def sigma_lefm(kind: str, a: float, width: float) -> float:
@@ -327,9 +400,20 @@ def sigma_lefm(kind: str, a: float, width: float) -> float:
     return elastic(kind)["K_Ic"] / (math.sqrt(math.pi * a) * tada_sen_F(a / width))
 
 
-def lefm_initiation(kind: str, *, dx: float, width: float = 0.06, a_over_w: float = 0.3, h_over_w: float = 2.0,
-                    offsets=(0.125, 0.375, 0.625, 0.875), check_quadratic: bool = True, chunk: int = 100,
-                    tol: float = 1e-4, res_tol: float = 1e-5, max_steps: int = 20000) -> dict:
+def lefm_initiation(
+    kind: str,
+    *,
+    dx: float,
+    width: float = 0.06,
+    a_over_w: float = 0.3,
+    h_over_w: float = 2.0,
+    offsets=(0.125, 0.375, 0.625, 0.875),
+    check_quadratic: bool = True,
+    chunk: int = 100,
+    tol: float = 1e-4,
+    res_tol: float = 1e-5,
+    max_steps: int = 20000,
+) -> dict:
     """Initiation load of an edge crack against LEFM.
 
     For each tip offset f the crack length is a = (floor(a_over_w W / dx) + f) dx: the tip
@@ -361,7 +445,7 @@ def lefm_initiation(kind: str, *, dx: float, width: float = 0.06, a_over_w: floa
         r = np.hypot(x[:, 0] - (k * pitch + a), x[:, 1] - height / 2)
         near.append((plate == k) & (r < 2 * M * dx))
         r_tip.append(r)
-    fnorm = math.sqrt(float((sim.spec.bamp ** 2).sum()))
+    fnorm = math.sqrt(float((sim.spec.bamp**2).sum()))
     prev, steps = None, 0
     while True:
         sim.solver.adr_step(chunk)
@@ -377,16 +461,37 @@ def lefm_initiation(kind: str, *, dx: float, width: float = 0.06, a_over_w: floa
     for k, f in enumerate(offsets):
         own = plate == k
         kmax = np.flatnonzero(own)[np.argmax(R[own])]
-        rows.append({"f": f, "a": a_list[k], "a_over_w": a_list[k] / width, "sigma_lefm": s_lefm[k],
-                     "sigma_init": float(s_init[k]), "ratio": float(s_init[k] / s_lefm[k]),
-                     "global_max_at_tip": bool(r_tip[k][kmax] < 2 * M * dx)})
+        rows.append(
+            {
+                "f": f,
+                "a": a_list[k],
+                "a_over_w": a_list[k] / width,
+                "sigma_lefm": s_lefm[k],
+                "sigma_init": float(s_init[k]),
+                "ratio": float(s_init[k] / s_lefm[k]),
+                "global_max_at_tip": bool(r_tip[k][kmax] < 2 * M * dx),
+            }
+        )
     ratios = np.array([r["ratio"] for r in rows])
-    return {"kind": kind, "dx": dx, "width": width, "height": height, "a_over_w": a_over_w,
-            "n": int(len(x)), "n_plate": int((plate == 0).sum()), "rows": rows, "adr_steps": steps, "residual": res,
-            "converged": steps < max_steps, "status": "ok" if steps < max_steps else "not converged",
-            "quadratic": float(rmax[-1] / rmax[0] / 1.44) if check_quadratic else None,
-            "mean_ratio": float(ratios.mean()), "min_ratio": float(ratios.min()), "max_ratio": float(ratios.max()),
-            "wall_s": time.time() - t_wall}
+    return {
+        "kind": kind,
+        "dx": dx,
+        "width": width,
+        "height": height,
+        "a_over_w": a_over_w,
+        "n": int(len(x)),
+        "n_plate": int((plate == 0).sum()),
+        "rows": rows,
+        "adr_steps": steps,
+        "residual": res,
+        "converged": steps < max_steps,
+        "status": "ok" if steps < max_steps else "not converged",
+        "quadratic": float(rmax[-1] / rmax[0] / 1.44) if check_quadratic else None,
+        "mean_ratio": float(ratios.mean()),
+        "min_ratio": float(ratios.min()),
+        "max_ratio": float(ratios.max()),
+        "wall_s": time.time() - t_wall,
+    }
 
 
 # ----------------------------------------------------------------------------- 3. dynamic propagation
@@ -397,13 +502,23 @@ def strip_scene(kind: str, *, dx: float, height: float, length: float, a0: float
     between particle rows; grips: the two rows at the top and bottom edges, fixed (both
     components) and unbreakable."""
     grips = [{"type": "rectangle", "y": [height - 2 * dx, None]}, {"type": "rectangle", "y": [None, 2 * dx]}]
-    return {"name": f"strip_{kind}",
-            "geometry": {"shapes": [{"type": "rectangle", "x": [0.0, length], "y": [0.0, height]}],
-                         "cracks": [{"from": [-dx, height / 2], "to": [a0, height / 2]}]},
-            "lattice": {"type": "square", "dx": dx}, "horizon": {"m": M}, "material": material(kind),
-            "boundary": [{"type": "fixed", "region": grips[0]}, {"type": "fixed", "region": grips[1]},
-                         {"type": "no_fail", "region": grips[0]}, {"type": "no_fail", "region": grips[1]}],
-            "time": {"t_end": 1.0, "safety": safety}}
+    return {
+        "name": f"strip_{kind}",
+        "geometry": {
+            "shapes": [{"type": "rectangle", "x": [0.0, length], "y": [0.0, height]}],
+            "cracks": [{"from": [-dx, height / 2], "to": [a0, height / 2]}],
+        },
+        "lattice": {"type": "square", "dx": dx},
+        "horizon": {"m": M},
+        "material": material(kind),
+        "boundary": [
+            {"type": "fixed", "region": grips[0]},
+            {"type": "fixed", "region": grips[1]},
+            {"type": "no_fail", "region": grips[0]},
+            {"type": "no_fail", "region": grips[1]},
+        ],
+        "time": {"t_end": 1.0, "safety": safety},
+    }
 
 
 def crack_tip(x: np.ndarray, cracked: np.ndarray, *, y_axis: float, band: float, start: float, gap: float) -> float:
@@ -421,8 +536,16 @@ def crack_tip(x: np.ndarray, cracked: np.ndarray, *, y_axis: float, band: float,
     return tip
 
 
-def dynamic_propagation(kind: str, *, dx: float = 1e-3, height: float = 0.04, length: float = 0.4,
-                        load: float = 2.0, safety: float = 0.8, sample_every: int = 10) -> dict:
+def dynamic_propagation(
+    kind: str,
+    *,
+    dx: float = 1e-3,
+    height: float = 0.04,
+    length: float = 0.4,
+    load: float = 2.0,
+    safety: float = 0.8,
+    sample_every: int = 10,
+) -> dict:
     """A crack in a pre-stretched strip under fixed grips.
 
     Set-up: the grips are displaced apart to a uniform strain eps_yy between them (eps_xx = 0)
@@ -491,12 +614,27 @@ def dynamic_propagation(kind: str, *, dx: float = 1e-3, height: float = 0.04, le
             break
     ts, tips, diss = np.array(ts), np.array(tips), np.array(diss)
     e = sim.energies()
-    out = {"kind": kind, "dx": dx, "height": height, "length": length, "load": load, "safety": safety,
-           "dt": sim.dt, "n": int(len(x)), "eps": eps, "g_avail": g_avail, "g_avail_continuum": 0.5 * el["C11"] *
-           eps ** 2 * h_el, "c_R": el["c_R"], "adr_steps": n_adr, "adr_residual": res, "threshold": thr,
-           "status": status, "steps": sim.solver.n_steps,
-           "history": {"t": ts.tolist(), "tip": tips.tolist(), "dissipated": diss.tolist()},
-           "balance": (e0["strain"] - e["strain"] - e["kinetic"] - e["dissipated"]) / e0["strain"]}
+    out = {
+        "kind": kind,
+        "dx": dx,
+        "height": height,
+        "length": length,
+        "load": load,
+        "safety": safety,
+        "dt": sim.dt,
+        "n": int(len(x)),
+        "eps": eps,
+        "g_avail": g_avail,
+        "g_avail_continuum": 0.5 * el["C11"] * eps**2 * h_el,
+        "c_R": el["c_R"],
+        "adr_steps": n_adr,
+        "adr_residual": res,
+        "threshold": thr,
+        "status": status,
+        "steps": sim.solver.n_steps,
+        "history": {"t": ts.tolist(), "tip": tips.tolist(), "dissipated": diss.tolist()},
+        "balance": (e0["strain"] - e["strain"] - e["kinetic"] - e["dissipated"]) / e0["strain"],
+    }
     lo, hi = a0 + height, length - height
     sel = (tips >= lo) & (tips <= hi)
     if status == "ok" and tips.size and tips[-1] < hi:
@@ -511,10 +649,19 @@ def dynamic_propagation(kind: str, *, dx: float = 1e-3, height: float = 0.04, le
         gamma = float(np.polyfit(xx, dd, 1)[0]) / THICK  # dD/da per thickness [J/m^2]
         v_f = el["c_R"] * (1 - G_C / g_avail)
         v_fg = el["c_R"] * (1 - gamma / g_avail)
-        out.update(speed=v, speed_first_half=v1, speed_second_half=v2, speed_over_cR=v / el["c_R"],
-                   v_freund=v_f, ratio_freund=v / v_f if v_f > 0 else float("nan"),
-                   gamma=gamma, gamma_over_Gc=gamma / G_C, v_freund_gamma=v_fg,
-                   ratio_freund_gamma=v / v_fg if v_fg > 0 else float("nan"), flux_ratio=gamma / g_avail)
+        out.update(
+            speed=v,
+            speed_first_half=v1,
+            speed_second_half=v2,
+            speed_over_cR=v / el["c_R"],
+            v_freund=v_f,
+            ratio_freund=v / v_f if v_f > 0 else float("nan"),
+            gamma=gamma,
+            gamma_over_Gc=gamma / G_C,
+            v_freund_gamma=v_fg,
+            ratio_freund_gamma=v / v_fg if v_fg > 0 else float("nan"),
+            flux_ratio=gamma / g_avail,
+        )
     out["wall_s"] = time.time() - t_wall
     return out
 
@@ -524,14 +671,26 @@ def dynamic_propagation(kind: str, *, dx: float = 1e-3, height: float = 0.04, le
 
 def plate_scene(kind: str, *, dx: float = 1e-3, lx: float = 0.04, ly: float = 0.02, safety: float = 0.8) -> dict:
     """Free plate [0, lx] x [0, ly] [m], no loads."""
-    return {"name": f"plate_{kind}",
-            "geometry": {"shapes": [{"type": "rectangle", "x": [0.0, lx], "y": [0.0, ly]}]},
-            "lattice": {"type": "square", "dx": dx}, "horizon": {"m": M}, "material": material(kind),
-            "time": {"t_end": 1.0, "safety": safety}}
+    return {
+        "name": f"plate_{kind}",
+        "geometry": {"shapes": [{"type": "rectangle", "x": [0.0, lx], "y": [0.0, ly]}]},
+        "lattice": {"type": "square", "dx": dx},
+        "horizon": {"m": M},
+        "material": material(kind),
+        "time": {"t_end": 1.0, "safety": safety},
+    }
 
 
-def energy_conservation(kind: str, *, steps: int = 10000, sample_every: int = 10, v0: float = 0.5,
-                        width: float = 8e-3, safety: float = 0.8, **kw) -> dict:
+def energy_conservation(
+    kind: str,
+    *,
+    steps: int = 10000,
+    sample_every: int = 10,
+    v0: float = 0.5,
+    width: float = 8e-3,
+    safety: float = 0.8,
+    **kw,
+) -> dict:
     """Energy K + U of an undamaged free plate after a pulse: a smooth velocity pulse
     v_x = v0 exp(-((x - x0) / width)^2), x0 = lx / 4 (v0 = 0.5 m/s: strains about v0 / c_p =
     1.5e-4, a tenth of the failure strain; broken bonds are counted), which splits into two
@@ -566,10 +725,20 @@ def energy_conservation(kind: str, *, steps: int = 10000, sample_every: int = 10
     dev_a = np.array(dev)
     st = np.array(steps_l)
     trend = np.polyfit(st, dev_a, 1)[0] * st[-1] if len(st) > 2 else float("nan")
-    return {"kind": kind, "n": sim.spec.n, "safety": safety, "dt": sim.dt, "steps": int(st[-1]), "status": status,
-            "E0": e_p, "max_drift": float(np.abs(dev_a).max()), "trend": float(trend),
-            "broken_bonds": sim.energies()["broken_bonds"], "history": {"step": st.tolist(), "dev": dev_a.tolist()},
-            "wall_s": time.time() - t_wall}
+    return {
+        "kind": kind,
+        "n": sim.spec.n,
+        "safety": safety,
+        "dt": sim.dt,
+        "steps": int(st[-1]),
+        "status": status,
+        "E0": e_p,
+        "max_drift": float(np.abs(dev_a).max()),
+        "trend": float(trend),
+        "broken_bonds": sim.energies()["broken_bonds"],
+        "history": {"step": st.tolist(), "dev": dev_a.tolist()},
+        "wall_s": time.time() - t_wall,
+    }
 
 
 # ----------------------------------------------------------------------------- report
@@ -579,8 +748,13 @@ def energy_conservation(kind: str, *, steps: int = 10000, sample_every: int = 10
 FULL = {
     "separation": {"dx": 1e-3, "front_speed": 100.0, "runs": ((0.12, 0.8), (0.06, 0.8), (0.12, 0.2))},
     "lefm": {"width": 0.06, "runs": ((2e-3, True), (1e-3, False))},
-    "dynamic": {"dx": 1e-3, "height": 0.04, "length": 0.4, "runs": ((1.4, 0.8), (2.0, 0.8)),
-                "fine": ("cbpd_nu0.2", 0.2)},
+    "dynamic": {
+        "dx": 1e-3,
+        "height": 0.04,
+        "length": 0.4,
+        "runs": ((1.4, 0.8), (2.0, 0.8)),
+        "fine": ("cbpd_nu0.2", 0.2),
+    },
     "energy": {"steps": 10000, "safeties": (0.8, 0.4)},
 }
 QUICK = {
@@ -589,8 +763,15 @@ QUICK = {
     "dynamic": {"dx": 1e-3, "height": 0.02, "length": 0.15, "runs": ((2.0, 0.8),), "fine": None},
     "energy": {"steps": 10000, "safeties": (0.8,)},
 }
-BANDS = {"separation": 0.05, "lefm": 0.15, "freund": 0.20, "energy": 0.01, "energy_trend": 0.001, "steady": 0.10,
-         "flux": 0.02}
+BANDS = {
+    "separation": 0.05,
+    "lefm": 0.15,
+    "freund": 0.20,
+    "energy": 0.01,
+    "energy_trend": 0.001,
+    "steady": 0.10,
+    "flux": 0.02,
+}
 
 
 def run_all(cfg: dict, only=None, log=print) -> dict:
@@ -602,14 +783,18 @@ def run_all(cfg: dict, only=None, log=print) -> dict:
         for kind in KINDS:
             for width, sf in c["runs"]:
                 r = separation(kind, dx=c["dx"], width=width, front_speed=c["front_speed"], safety=sf)
-                log(f"separation {kind:11s} W {width * 1e3:g} mm safety {sf}: D/(G_c h W) = {r['ratio']:.4f} "
-                    f"({r['status']}), {r['wall_s']:.1f} s")
+                log(
+                    f"separation {kind:11s} W {width * 1e3:g} mm safety {sf}: D/(G_c h W) = {r['ratio']:.4f} "
+                    f"({r['status']}), {r['wall_s']:.1f} s"
+                )
                 res["separation"].append(r)
         res["bond_release"] = []
         for kind in KINDS:
             r = bond_release(kind)
-            log(f"bond release {kind:11s}: released / criterion {r['critical']:.4f} (first to break), "
-                f"{r['family']:.4f} (family)")
+            log(
+                f"bond release {kind:11s}: released / criterion {r['critical']:.4f} (first to break), "
+                f"{r['family']:.4f} (family)"
+            )
             res["bond_release"].append(r)
     if "lefm" in want:
         c = cfg["lefm"]
@@ -617,8 +802,10 @@ def run_all(cfg: dict, only=None, log=print) -> dict:
         for kind in KINDS:
             for dx, quad in c["runs"]:
                 r = lefm_initiation(kind, dx=dx, width=c["width"], check_quadratic=quad)
-                log(f"lefm {kind:11s} dx {dx * 1e3:g} mm: sigma_init/sigma_LEFM = {r['mean_ratio']:.4f} "
-                    f"[{r['min_ratio']:.3f}, {r['max_ratio']:.3f}], {r['wall_s']:.1f} s")
+                log(
+                    f"lefm {kind:11s} dx {dx * 1e3:g} mm: sigma_init/sigma_LEFM = {r['mean_ratio']:.4f} "
+                    f"[{r['min_ratio']:.3f}, {r['max_ratio']:.3f}], {r['wall_s']:.1f} s"
+                )
                 res["lefm"].append(r)
     if "dynamic" in want:
         c = cfg["dynamic"]
@@ -628,11 +815,12 @@ def run_all(cfg: dict, only=None, log=print) -> dict:
             if c["fine"] and c["fine"][0] == kind:
                 runs += [(load, c["fine"][1]) for load, _ in c["runs"]]
             for load, sf in runs:
-                r = dynamic_propagation(kind, dx=c["dx"], height=c["height"], length=c["length"], load=load,
-                                        safety=sf)
-                log(f"dynamic {kind:11s} G/G_c {r['g_avail'] / G_C:.2f} safety {sf}: v = "
+                r = dynamic_propagation(kind, dx=c["dx"], height=c["height"], length=c["length"], load=load, safety=sf)
+                log(
+                    f"dynamic {kind:11s} G/G_c {r['g_avail'] / G_C:.2f} safety {sf}: v = "
                     f"{r.get('speed', float('nan')):.0f} m/s, v/v_F = {r.get('ratio_freund', float('nan')):.3f} "
-                    f"({r['status']}), {r['wall_s']:.1f} s")
+                    f"({r['status']}), {r['wall_s']:.1f} s"
+                )
                 res["dynamic"].append(r)
     if "energy" in want:
         c = cfg["energy"]
@@ -640,8 +828,10 @@ def run_all(cfg: dict, only=None, log=print) -> dict:
         for kind in KINDS:
             for sf in c["safeties"]:
                 r = energy_conservation(kind, steps=c["steps"], safety=sf)
-                log(f"energy {kind:11s} safety {sf}: max drift {r['max_drift']:.2e}, trend {r['trend']:.2e}, "
-                    f"{r['wall_s']:.1f} s")
+                log(
+                    f"energy {kind:11s} safety {sf}: max drift {r['max_drift']:.2e}, trend {r['trend']:.2e}, "
+                    f"{r['wall_s']:.1f} s"
+                )
                 res["energy"].append(r)
     return res
 
@@ -653,15 +843,21 @@ def passes(check: str, r: dict) -> bool:
     if check == "separation":
         return r["broken_crossing"] == r["n_crossing"] and abs(r["ratio"] - 1) <= BANDS["separation"]
     if check == "lefm":
-        return r["converged"] and abs(r["mean_ratio"] - 1) <= BANDS["lefm"] and all(
-            row["global_max_at_tip"] for row in r["rows"])
+        return (
+            r["converged"]
+            and abs(r["mean_ratio"] - 1) <= BANDS["lefm"]
+            and all(row["global_max_at_tip"] for row in r["rows"])
+        )
     if check == "dynamic":
-        return ("speed" in r and abs(r["speed_first_half"] / r["speed_second_half"] - 1) <= BANDS["steady"]
-                and r["speed"] < r["c_R"] and r["flux_ratio"] <= 1 + BANDS["flux"]
-                and abs(r["ratio_freund"] - 1) <= BANDS["freund"])
+        return (
+            "speed" in r
+            and abs(r["speed_first_half"] / r["speed_second_half"] - 1) <= BANDS["steady"]
+            and r["speed"] < r["c_R"]
+            and r["flux_ratio"] <= 1 + BANDS["flux"]
+            and abs(r["ratio_freund"] - 1) <= BANDS["freund"]
+        )
     if check == "energy":
-        return (r["broken_bonds"] == 0 and abs(r["trend"]) <= BANDS["energy_trend"]
-                and r["max_drift"] <= BANDS["energy"])
+        return r["broken_bonds"] == 0 and abs(r["trend"]) <= BANDS["energy_trend"] and r["max_drift"] <= BANDS["energy"]
     raise ValueError(check)
 
 
@@ -696,8 +892,13 @@ def figures(res: dict, out: Path) -> dict:
         for r in res["separation"]:
             h = r["history"]
             ls = "-" if r["safety"] == 0.8 else "--"
-            ax.plot(np.array(h["t"]) * 1e6, h["dissipated"], ls, color=colors[r["kind"]],
-                    label=f"{LABEL[r['kind']]}, safety {r['safety']}")
+            ax.plot(
+                np.array(h["t"]) * 1e6,
+                h["dissipated"],
+                ls,
+                color=colors[r["kind"]],
+                label=f"{LABEL[r['kind']]}, safety {r['safety']}",
+            )
         ax.axhline(1.0, color="k", lw=0.8)
         ax.axhspan(1 - BANDS["separation"], 1 + BANDS["separation"], color="0.9")
         ax.set_xlabel("t [us]")
@@ -713,8 +914,13 @@ def figures(res: dict, out: Path) -> dict:
         for r in res["lefm"]:
             ff = [row["f"] for row in r["rows"]]
             rr = [row["ratio"] for row in r["rows"]]
-            ax.plot(ff, rr, "o-" if r["dx"] == min(q["dx"] for q in res["lefm"]) else "s--", color=colors[r["kind"]],
-                    label=f"{LABEL[r['kind']]}, dx = {r['dx'] * 1e3:g} mm (mean {r['mean_ratio']:.3f})")
+            ax.plot(
+                ff,
+                rr,
+                "o-" if r["dx"] == min(q["dx"] for q in res["lefm"]) else "s--",
+                color=colors[r["kind"]],
+                label=f"{LABEL[r['kind']]}, dx = {r['dx'] * 1e3:g} mm (mean {r['mean_ratio']:.3f})",
+            )
         ax.axhline(1.0, color="k", lw=0.8)
         ax.axhspan(1 - BANDS["lefm"], 1 + BANDS["lefm"], color="0.9")
         ax.set_xlabel("tip position within a lattice cell, (a mod dx) / dx")
@@ -730,8 +936,14 @@ def figures(res: dict, out: Path) -> dict:
         for r in res["dynamic"]:
             h = r["history"]
             ls = "-" if r["safety"] == 0.8 else ":"
-            ax.plot(np.array(h["t"]) * 1e6, np.array(h["tip"]) * 1e3, ls, color=colors[r["kind"]], lw=1,
-                    label=f"{LABEL[r['kind']]}, G/G_c {r['g_avail'] / G_C:.2f}, safety {r['safety']}")
+            ax.plot(
+                np.array(h["t"]) * 1e6,
+                np.array(h["tip"]) * 1e3,
+                ls,
+                color=colors[r["kind"]],
+                lw=1,
+                label=f"{LABEL[r['kind']]}, G/G_c {r['g_avail'] / G_C:.2f}, safety {r['safety']}",
+            )
         ax.set_xlabel("t [us]")
         ax.set_ylabel("crack tip x [mm]")
         ax.legend(fontsize=6)
@@ -744,8 +956,14 @@ def figures(res: dict, out: Path) -> dict:
         fig, ax = plt.subplots(figsize=(6.4, 3.4))
         for r in res["energy"]:
             h = r["history"]
-            ax.plot(np.array(h["step"]) * r["dt"] * 1e6, np.array(h["dev"]) * 100, "-" if r["safety"] == 0.8 else ":",
-                    color=colors[r["kind"]], lw=0.6, label=f"{LABEL[r['kind']]}, safety {r['safety']}")
+            ax.plot(
+                np.array(h["step"]) * r["dt"] * 1e6,
+                np.array(h["dev"]) * 100,
+                "-" if r["safety"] == 0.8 else ":",
+                color=colors[r["kind"]],
+                lw=0.6,
+                label=f"{LABEL[r['kind']]}, safety {r['safety']}",
+            )
         ax.set_xlabel("t [us] (10^4 steps)")
         ax.set_ylabel("(E - E(0)) / E(0) [%]")
         ax.legend(fontsize=7)
@@ -770,8 +988,10 @@ def _summary_rows(res: dict) -> list[str]:
             rs = [r for r in res["separation"] if r["kind"] == k and r["safety"] == 0.8]
             r = max(rs, key=lambda q: q["width"]) if rs else None
             cells.append("–" if r is None else f"{_fmt(r['ratio'], 3)} ({_verdict(passes('separation', r))})")
-        L.append(f"| 1. separation: D / (G_c h W), W = {max(r['width'] for r in res['separation']) * 1e3:g} mm | "
-                 f"+-{BANDS['separation']:.0%} | " + " | ".join(cells) + " |")
+        L.append(
+            f"| 1. separation: D / (G_c h W), W = {max(r['width'] for r in res['separation']) * 1e3:g} mm | "
+            f"+-{BANDS['separation']:.0%} | " + " | ".join(cells) + " |"
+        )
     if res.get("lefm"):
         cells = []
         for k in KINDS:
@@ -780,27 +1000,36 @@ def _summary_rows(res: dict) -> list[str]:
                 cells.append("–")
                 continue
             ok = all(passes("lefm", r) for r in rs) and (
-                len(rs) < 2 or abs(rs[-1]["mean_ratio"] - 1) < abs(rs[0]["mean_ratio"] - 1))
+                len(rs) < 2 or abs(rs[-1]["mean_ratio"] - 1) < abs(rs[0]["mean_ratio"] - 1)
+            )
             cells.append(" -> ".join(_fmt(r["mean_ratio"], 3) for r in rs) + f" ({_verdict(ok)})")
         dxs = sorted({r["dx"] for r in res["lefm"]}, reverse=True)
-        L.append(f"| 2. LEFM: sigma_init / sigma_LEFM, dx = {' -> '.join(f'{d * 1e3:g}' for d in dxs)} mm | "
-                 f"+-{BANDS['lefm']:.0%}, finer closer | " + " | ".join(cells) + " |")
+        L.append(
+            f"| 2. LEFM: sigma_init / sigma_LEFM, dx = {' -> '.join(f'{d * 1e3:g}' for d in dxs)} mm | "
+            f"+-{BANDS['lefm']:.0%}, finer closer | " + " | ".join(cells) + " |"
+        )
     if res.get("dynamic"):
         cells = []
         for k in KINDS:
             rs = [r for r in res["dynamic"] if r["kind"] == k and r["safety"] == 0.8]
-            cells.append(", ".join(f"{_fmt(r.get('ratio_freund'), 2)} ({_verdict(passes('dynamic', r))})" for r in rs)
-                         or "–")
+            cells.append(
+                ", ".join(f"{_fmt(r.get('ratio_freund'), 2)} ({_verdict(passes('dynamic', r))})" for r in rs) or "–"
+            )
         loads = sorted({round(r["load"], 2) for r in res["dynamic"]})
-        L.append(f"| 3. strip: v / v_Freund at G_avail / G_c about {', '.join(f'{q:g}' for q in loads)} | "
-                 f"+-{BANDS['freund']:.0%} (aim); steady, < c_R, flux <= 1 | " + " | ".join(cells) + " |")
+        L.append(
+            f"| 3. strip: v / v_Freund at G_avail / G_c about {', '.join(f'{q:g}' for q in loads)} | "
+            f"+-{BANDS['freund']:.0%} (aim); steady, < c_R, flux <= 1 | " + " | ".join(cells) + " |"
+        )
     if res.get("energy"):
         cells = []
         for k in KINDS:
             r = _pick(res["energy"], kind=k, safety=0.8)
             cells.append("–" if r is None else f"{r['max_drift']:.2%} ({_verdict(passes('energy', r))})")
-        L.append(f"| 4. energy: max drift over 10^4 steps | {BANDS['energy']:.0%}, trend {BANDS['energy_trend']:.1%} | "
-                 + " | ".join(cells) + " |")
+        L.append(
+            f"| 4. energy: max drift over 10^4 steps | {BANDS['energy']:.0%}, trend {BANDS['energy_trend']:.1%} | "
+            + " | ".join(cells)
+            + " |"
+        )
     return L
 
 
@@ -810,49 +1039,64 @@ def _separation_findings(res: dict) -> list[str]:
     a = _pick(rs, kind="cbpd_nu0.2", safety=0.8, width=0.12) or _pick(rs, kind="cbpd_nu0.2", safety=0.8)
     a2 = _pick(rs, kind="cbpd_nu0.2", safety=0.2)
     if a:
-        t = (f"**CBPD, nu = 0.2** dissipates {_fmt(a['ratio'], 3)} G_c h W. The bar separates across the plane "
-             f"alone ({a['broken_other']} other bonds broken) and the lattice crossing sum is "
-             f"{_fmt(a['crossing_sum_ratio'], 3)}, and the broken bonds release on average "
-             f"{_fmt(a['released_over_criterion'], 3)} times their criterion energy")
+        t = (
+            f"**CBPD, nu = 0.2** dissipates {_fmt(a['ratio'], 3)} G_c h W. The bar separates across the plane "
+            f"alone ({a['broken_other']} other bonds broken) and the lattice crossing sum is "
+            f"{_fmt(a['crossing_sum_ratio'], 3)}, and the broken bonds release on average "
+            f"{_fmt(a['released_over_criterion'], 3)} times their criterion energy"
+        )
         if a2:
             t += f", {_fmt(a2['released_over_criterion'], 3)} at safety 0.2, so not a time-step effect"
         br = _pick(res.get("bond_release"), kind="cbpd_nu0.2")
         if br:
-            t += (f"; single bonds under homogeneous stress release {br['family']:.3f} times their criterion energy "
-                  f"over the family, {br['critical']:.3f} for the first to break")
-        t += (". The criterion is the energy a bond's removal releases (material.bond_energy: released): removing "
-              "bond ij from particle i's family lowers S0 S2 - S1^2 by exactly w_ij Q_i, so a break releases the "
-              "stretch energy plus 1/2 k_t (Q_i + Q_j) V_i V_j beta. With the paper's Eq. 39 averaged over both "
-              "ends (bond_energy: eq39, which counts half of the pair terms) this bar dissipated 1.052 G_c h W and "
-              "a bond that only rotates released twice its criterion energy (measured before the change).")
+            t += (
+                f"; single bonds under homogeneous stress release {br['family']:.3f} times their criterion energy "
+                f"over the family, {br['critical']:.3f} for the first to break"
+            )
+        t += (
+            ". The criterion is the energy a bond's removal releases (material.bond_energy: released): removing "
+            "bond ij from particle i's family lowers S0 S2 - S1^2 by exactly w_ij Q_i, so a break releases the "
+            "stretch energy plus 1/2 k_t (Q_i + Q_j) V_i V_j beta. With the paper's Eq. 39 averaged over both "
+            "ends (bond_energy: eq39, which counts half of the pair terms) this bar dissipated 1.052 G_c h W and "
+            "a bond that only rotates released twice its criterion energy (measured before the change)."
+        )
         out.append(t)
     b = _pick(rs, kind="cbpd_nu0.3", safety=0.8, width=0.12)
     b6 = _pick(rs, kind="cbpd_nu0.3", safety=0.8, width=0.06)
     if b or b6:
         q = b or b6
         br = _pick(res.get("bond_release"), kind="cbpd_nu0.3")
-        t = (f"**CBPD, nu = 0.3** (k_t < 0, the stretch form of the pair term): released / criterion "
-             f"{_fmt(q['released_over_criterion'], 3)}"
-             + (f" (single bonds: {br['family']:.3f} over the family)" if br else "")
-             + "; " f"{q['broken_other']} bonds off the plane break (short bonds parallel to the pull beside the "
-             f"plane), which add {_fmt(q['other_criterion_ratio'], 3)} G_c h W")
+        t = (
+            f"**CBPD, nu = 0.3** (k_t < 0, the stretch form of the pair term): released / criterion "
+            f"{_fmt(q['released_over_criterion'], 3)}"
+            + (f" (single bonds: {br['family']:.3f} over the family)" if br else "")
+            + "; "
+            f"{q['broken_other']} bonds off the plane break (short bonds parallel to the pull beside the "
+            f"plane), which add {_fmt(q['other_criterion_ratio'], 3)} G_c h W"
+        )
         if b and b6:
-            t += (f"; D / (G_c h W) = {_fmt(b['ratio'], 3)} at W = 120 mm and {_fmt(b6['ratio'], 3)} at 60 mm "
-                  f"({b6['broken_other']} off-plane bonds): the off-plane bonds make the difference.")
+            t += (
+                f"; D / (G_c h W) = {_fmt(b['ratio'], 3)} at W = 120 mm and {_fmt(b6['ratio'], 3)} at 60 mm "
+                f"({b6['broken_other']} off-plane bonds): the off-plane bonds make the difference."
+            )
         else:
             t += "."
         out.append(t)
     c = _pick(rs, kind="bond_based", safety=0.8, width=0.12) or _pick(rs, kind="bond_based", safety=0.8)
     c2 = _pick(rs, kind="bond_based", safety=0.2)
     if c:
-        t = (f"**Bond-based**: {_fmt(c['ratio'], 3)} G_c h W: released / criterion "
-             f"{_fmt(c['released_over_criterion'], 3)} (a single bond releases exactly its criterion energy, as "
-             f"it should), {c['broken_other']} bonds off the plane ({_fmt(c['other_criterion_ratio'], 3)} G_c h W, "
-             f"near the free edges where the front enters and leaves), energy balance "
-             f"{_fmt(100 * c['balance'], 2)} %")
+        t = (
+            f"**Bond-based**: {_fmt(c['ratio'], 3)} G_c h W: released / criterion "
+            f"{_fmt(c['released_over_criterion'], 3)} (a single bond releases exactly its criterion energy, as "
+            f"it should), {c['broken_other']} bonds off the plane ({_fmt(c['other_criterion_ratio'], 3)} G_c h W, "
+            f"near the free edges where the front enters and leaves), energy balance "
+            f"{_fmt(100 * c['balance'], 2)} %"
+        )
         if c2:
-            t += (f"; at safety 0.2: {_fmt(c2['ratio'], 3)}, released / criterion "
-                  f"{_fmt(c2['released_over_criterion'], 3)}, balance {_fmt(100 * c2['balance'], 2)} %")
+            t += (
+                f"; at safety 0.2: {_fmt(c2['ratio'], 3)}, released / criterion "
+                f"{_fmt(c2['released_over_criterion'], 3)}, balance {_fmt(100 * c2['balance'], 2)} %"
+            )
         out.append(t + ".")
     return out
 
@@ -865,39 +1109,55 @@ def _dynamic_findings(res: dict) -> list[str]:
         return out
     lo, hi = min(r["ratio_freund"] for r in ok), max(r["ratio_freund"] for r in ok)
     n_in = sum(abs(r["ratio_freund"] - 1) <= BANDS["freund"] for r in ok)
-    out.append(f"v / v_F = {lo:.2f} to {hi:.2f} ({n_in} of {len(ok)} runs within the aim of "
-               f"{BANDS['freund']:.0%}). The comparison does not fit this set-up: in a strip under fixed grips a crack "
-               "longer than the strip is high runs in a steady state whose energy flux into the tip is the stored "
-               "energy per unit length ahead of it, G_avail, at any speed (the J integral around the strip: "
-               "W H far ahead, nothing far behind), whereas Freund's G(v) ~ G_static (1 - v/c_R) is the flux into "
-               "a crack in an unbounded body before reflected waves return. The steady speed is where the model's "
-               "own dissipation per unit area, Gamma(v), plus the energy left in the wake equals G_avail; the "
-               "*flux* column shows that share going into broken bonds.")
+    out.append(
+        f"v / v_F = {lo:.2f} to {hi:.2f} ({n_in} of {len(ok)} runs within the aim of "
+        f"{BANDS['freund']:.0%}). The comparison does not fit this set-up: in a strip under fixed grips a crack "
+        "longer than the strip is high runs in a steady state whose energy flux into the tip is the stored "
+        "energy per unit length ahead of it, G_avail, at any speed (the J integral around the strip: "
+        "W H far ahead, nothing far behind), whereas Freund's G(v) ~ G_static (1 - v/c_R) is the flux into "
+        "a crack in an unbounded body before reflected waves return. The steady speed is where the model's "
+        "own dissipation per unit area, Gamma(v), plus the energy left in the wake equals G_avail; the "
+        "*flux* column shows that share going into broken bonds."
+    )
     f = [r for r in ok if r["kind"] == "cbpd_nu0.2" and r["safety"] != 0.8]
     if f:
-        parts = ", ".join(f"{r['gamma_over_Gc']:.2f} G_c at {r['speed_over_cR']:.2f} c_R" for r in
-                          sorted(f, key=lambda r: r["speed"]))
-        out.append(f"Gamma rises with speed (CBPD, nu = 0.2, safety 0.2: {parts}): the dynamic fracture energy of "
-                   "the lattice.")
+        parts = ", ".join(
+            f"{r['gamma_over_Gc']:.2f} G_c at {r['speed_over_cR']:.2f} c_R" for r in sorted(f, key=lambda r: r["speed"])
+        )
+        out.append(
+            f"Gamma rises with speed (CBPD, nu = 0.2, safety 0.2: {parts}): the dynamic fracture energy of the lattice."
+        )
         for r in f:
             d = _pick(rs, kind="cbpd_nu0.2", safety=0.8, load=r["load"])
             if d and "speed" in d:
-                out.append(f"Time step, CBPD at G_avail / G_c = {r['g_avail'] / G_C:.2f}: {d['speed']:.0f} m/s at "
-                           f"the default step (energy balance {100 * d['balance']:.2f} %) against {r['speed']:.0f} "
-                           f"m/s at safety {r['safety']} ({100 * r['balance']:.2f} %)"
-                           + (": the steady speed is not converged in the time step at the default step."
-                              if abs(d["speed"] / r["speed"] - 1) > 0.05 else "."))
+                out.append(
+                    f"Time step, CBPD at G_avail / G_c = {r['g_avail'] / G_C:.2f}: {d['speed']:.0f} m/s at "
+                    f"the default step (energy balance {100 * d['balance']:.2f} %) against {r['speed']:.0f} "
+                    f"m/s at safety {r['safety']} ({100 * r['balance']:.2f} %)"
+                    + (
+                        ": the steady speed is not converged in the time step at the default step."
+                        if abs(d["speed"] / r["speed"] - 1) > 0.05
+                        else "."
+                    )
+                )
     bad = [r for r in ok if r["flux_ratio"] > 1 + BANDS["flux"] or abs(r["balance"]) > BANDS["flux"]]
     for r in bad:
-        out.append(f"{LABEL[r['kind']]} at G_avail / G_c = {r['g_avail'] / G_C:.2f}, safety {r['safety']}: flux "
-                   f"{r['flux_ratio']:.2f}, energy balance {100 * r['balance']:.2f} %: "
-                   + ("more is dissipated than the strip supplies." if r["flux_ratio"] > 1 + BANDS["flux"] else
-                      "the energy balance leaves the run gate's 2 %."))
+        out.append(
+            f"{LABEL[r['kind']]} at G_avail / G_c = {r['g_avail'] / G_C:.2f}, safety {r['safety']}: flux "
+            f"{r['flux_ratio']:.2f}, energy balance {100 * r['balance']:.2f} %: "
+            + (
+                "more is dissipated than the strip supplies."
+                if r["flux_ratio"] > 1 + BANDS["flux"]
+                else "the energy balance leaves the run gate's 2 %."
+            )
+        )
     unsteady = [r for r in ok if abs(r["speed_first_half"] / r["speed_second_half"] - 1) > BANDS["steady"]]
     for r in unsteady:
-        out.append(f"{LABEL[r['kind']]} at G_avail / G_c = {r['g_avail'] / G_C:.2f}, safety {r['safety']}: not "
-                   f"steady within {BANDS['steady']:.0%} ({r['speed_first_half']:.0f} then "
-                   f"{r['speed_second_half']:.0f} m/s over the two halves of the window).")
+        out.append(
+            f"{LABEL[r['kind']]} at G_avail / G_c = {r['g_avail'] / G_C:.2f}, safety {r['safety']}: not "
+            f"steady within {BANDS['steady']:.0%} ({r['speed_first_half']:.0f} then "
+            f"{r['speed_second_half']:.0f} m/s over the two halves of the window)."
+        )
     return out
 
 
@@ -907,74 +1167,97 @@ def write_report(res: dict, out: Path, *, mode: str, wall: float) -> Path:
     L = []
     w = L.append
     w("# Verification against fracture mechanics\n")
-    w(f"Written by `python tools/verify.py{' --quick' if mode == 'quick' else ''}` in {wall / 60:.1f} min "
-      f"({platform.machine()}, Python {platform.python_version()}, Taichi CPU, f64, {_cpus()} cores). Material "
-      f"throughout: E = {E_MOD / 1e9:g} GPa, rho = {RHO:g} kg/m^3, G_c = {G_C:g} J/m^2, thickness {THICK * 1e3:g} mm, "
-      f"plane strain, square lattice, m = {M}, partial-area families, lattice calibration, default time step "
-      "(safety 0.8 of Eq. 47) unless a row says otherwise; CBPD at nu = 0.3 uses the stretch form of the bond-pair "
-      "term (material.pair_term: auto). SI units. Each check's set-up is in the docstring of its function in "
-      "`tools/verify.py`; `tests/test_verification.py` asserts the bands on the `--quick` variants. Raw figures: "
-      "`results.json`.\n")
+    w(
+        f"Written by `python tools/verify.py{' --quick' if mode == 'quick' else ''}` in {wall / 60:.1f} min "
+        f"({platform.machine()}, Python {platform.python_version()}, Taichi CPU, f64, {_cpus()} cores). Material "
+        f"throughout: E = {E_MOD / 1e9:g} GPa, rho = {RHO:g} kg/m^3, G_c = {G_C:g} J/m^2, "
+        f"thickness {THICK * 1e3:g} mm, "
+        f"plane strain, square lattice, m = {M}, partial-area families, lattice calibration, default time step "
+        "(safety 0.8 of Eq. 47) unless a row says otherwise; CBPD at nu = 0.3 uses the stretch form of the bond-pair "
+        "term (material.pair_term: auto). SI units. Each check's set-up is in the docstring of its function in "
+        "`tools/verify.py`; `tests/test_verification.py` asserts the bands on the `--quick` variants. Raw figures: "
+        "`results.json`.\n"
+    )
     w("## Summary\n")
     L += _summary_rows(res)
     w("")
     if res.get("separation"):
         w("## 1. Separation energy\n")
-        w("A bar pulled apart in x across the plane x = 0; only bonds with both ends within (m + 1/4) dx of the "
-          "plane can break, so the bar can separate only there; the grips (one horizon deep) move apart row by "
-          "row with a velocity that falls along the bar, so that the crack front crosses it at about 100 m/s "
-          "instead of running dynamically (a uniformly stretched ligament unzips at 1000-2000 m/s and dissipates "
-          "20-45 % more). Band: |D / (G_c h W) - 1| <= "
-          f"{BANDS['separation']:.0%}. *Lattice crossing sum*: sum of w_c V_i V_j beta over the bonds that cross "
-          "the plane, over G_c h W (a perfect single-plane cut with every bond at w_c; below 1 by PD's surface "
-          "effect at the free edges). *Released / criterion*: the dissipated energy over the criterion energy "
-          "w_c V_i V_j beta of the bonds that broke. *Other bonds*: broken bonds that do not cross the plane, and "
-          "their criterion energy over G_c h W. So D / (G_c h W) = (crossing sum + other) x released / criterion.\n")
-        w("| material | dx [mm] | W [mm] | safety | D / (G_c h W) | lattice crossing sum | released / criterion | "
-          "other bonds broken | front speed [m/s] | energy balance | wall [s] | verdict |")
+        w(
+            "A bar pulled apart in x across the plane x = 0; only bonds with both ends within (m + 1/4) dx of the "
+            "plane can break, so the bar can separate only there; the grips (one horizon deep) move apart row by "
+            "row with a velocity that falls along the bar, so that the crack front crosses it at about 100 m/s "
+            "instead of running dynamically (a uniformly stretched ligament unzips at 1000-2000 m/s and dissipates "
+            "20-45 % more). Band: |D / (G_c h W) - 1| <= "
+            f"{BANDS['separation']:.0%}. *Lattice crossing sum*: sum of w_c V_i V_j beta over the bonds that cross "
+            "the plane, over G_c h W (a perfect single-plane cut with every bond at w_c; below 1 by PD's surface "
+            "effect at the free edges). *Released / criterion*: the dissipated energy over the criterion energy "
+            "w_c V_i V_j beta of the bonds that broke. *Other bonds*: broken bonds that do not cross the plane, and "
+            "their criterion energy over G_c h W. So D / (G_c h W) = (crossing sum + other) x released / criterion.\n"
+        )
+        w(
+            "| material | dx [mm] | W [mm] | safety | D / (G_c h W) | lattice crossing sum | released / criterion | "
+            "other bonds broken | front speed [m/s] | energy balance | wall [s] | verdict |"
+        )
         w("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|")
         for r in res["separation"]:
-            w(f"| {LABEL[r['kind']]} | {r['dx'] * 1e3:g} | {r['width'] * 1e3:g} | {r['safety']} | "
-              f"{_fmt(r['ratio'], 4)} | {_fmt(r['crossing_sum_ratio'], 4)} | {_fmt(r['released_over_criterion'], 4)} | "
-              f"{r['broken_other']} ({_fmt(r['other_criterion_ratio'], 4)}) | {_fmt(r['front_speed'], 0)} | "
-              f"{_fmt(100 * r['balance'], 2)} % | {r['wall_s']:.1f} | {_verdict(passes('separation', r))}"
-              f"{'' if r['status'] == 'ok' else ' (' + r['status'] + ')'} |")
+            w(
+                f"| {LABEL[r['kind']]} | {r['dx'] * 1e3:g} | {r['width'] * 1e3:g} | {r['safety']} | "
+                f"{_fmt(r['ratio'], 4)} | {_fmt(r['crossing_sum_ratio'], 4)} | "
+                f"{_fmt(r['released_over_criterion'], 4)} | "
+                f"{r['broken_other']} ({_fmt(r['other_criterion_ratio'], 4)}) | {_fmt(r['front_speed'], 0)} | "
+                f"{_fmt(100 * r['balance'], 2)} % | {r['wall_s']:.1f} | {_verdict(passes('separation', r))}"
+                f"{'' if r['status'] == 'ok' else ' (' + r['status'] + ')'} |"
+            )
         if res.get("bond_release"):
-            w("\nSingle bonds (`bond_release`): a patch under homogeneous uniaxial stress (strain 1e-3), each bond of "
-              "its central particle removed in turn; the drop of the strain energy over the bond's criterion energy, "
-              "for the bond with the largest w_b / w_c (the first to break) and summed over the family:\n")
+            w(
+                "\nSingle bonds (`bond_release`): a patch under homogeneous uniaxial stress (strain 1e-3), "
+                "each bond of "
+                "its central particle removed in turn; the drop of the strain energy over the bond's criterion energy, "
+                "for the bond with the largest w_b / w_c (the first to break) and summed over the family:\n"
+            )
             w("| material | bonds | first to break | released / criterion, that bond | released / criterion, family |")
             w("|---|---:|---|---:|---:|")
             for r in res["bond_release"]:
-                w(f"| {LABEL[r['kind']]} | {r['n_bonds']} | xi = {r['critical_bond']} dx | {r['critical']:.4f} | "
-                  f"{r['family']:.4f} |")
+                w(
+                    f"| {LABEL[r['kind']]} | {r['n_bonds']} | xi = {r['critical_bond']} dx | {r['critical']:.4f} | "
+                    f"{r['family']:.4f} |"
+                )
         w("")
         for t in _separation_findings(res):
             w(f"* {t}")
         w(f"\n![separation]({figs['separation']})\n")
     if res.get("lefm"):
         w("## 2. LEFM initiation\n")
-        w("Single-edge-notched plate, W = 60 mm, H = 2W, a/W about 0.3, uniform traction on the top and bottom "
-          "edges (ends free to rotate, Tada's loading), equilibrium by ADR (which breaks no bond) at "
-          "sigma_ref = 0.9 sigma_LEFM (the four crack lengths as four plates side by side in one simulation). "
-          "Initiation: the largest bond energy / w_c within 2 delta of the tip, R, reaches 1. The problem is "
-          "linear elastic, so R is quadratic in the load and sigma_init = sigma_ref / sqrt(R); the column "
-          "*quadratic* checks that: a copy of the first plate at 1.2 sigma_ref has R(1.2 sigma_ref) / "
-          "(1.44 R(sigma_ref)), which is 1 for an exactly quadratic response. "
-          "sigma_LEFM = K_Ic / (sqrt(pi a) F(a/W)), Tada's F, K_Ic = sqrt(G_c E / (1 - nu^2)). Four crack "
-          "lengths put the tip at four places within a lattice cell (a = (floor(0.3 W/dx) + f) dx): which "
-          "bonds the pre-crack cuts changes in steps of a bond, so the initiation load of one crack length "
-          f"carries a lattice scatter; the mean over f is the figure compared. Band: |mean - 1| <= "
-          f"{BANDS['lefm']:.0%} and the finer resolution closer to 1.\n")
-        w("| material | dx [mm] | a / delta | particles | f = " + " | ".join(
-            f"{f}" for f in (0.125, 0.375, 0.625, 0.875)) + " | mean | quadratic | ADR steps | wall [s] |")
+        w(
+            "Single-edge-notched plate, W = 60 mm, H = 2W, a/W about 0.3, uniform traction on the top and bottom "
+            "edges (ends free to rotate, Tada's loading), equilibrium by ADR (which breaks no bond) at "
+            "sigma_ref = 0.9 sigma_LEFM (the four crack lengths as four plates side by side in one simulation). "
+            "Initiation: the largest bond energy / w_c within 2 delta of the tip, R, reaches 1. The problem is "
+            "linear elastic, so R is quadratic in the load and sigma_init = sigma_ref / sqrt(R); the column "
+            "*quadratic* checks that: a copy of the first plate at 1.2 sigma_ref has R(1.2 sigma_ref) / "
+            "(1.44 R(sigma_ref)), which is 1 for an exactly quadratic response. "
+            "sigma_LEFM = K_Ic / (sqrt(pi a) F(a/W)), Tada's F, K_Ic = sqrt(G_c E / (1 - nu^2)). Four crack "
+            "lengths put the tip at four places within a lattice cell (a = (floor(0.3 W/dx) + f) dx): which "
+            "bonds the pre-crack cuts changes in steps of a bond, so the initiation load of one crack length "
+            f"carries a lattice scatter; the mean over f is the figure compared. Band: |mean - 1| <= "
+            f"{BANDS['lefm']:.0%} and the finer resolution closer to 1.\n"
+        )
+        w(
+            "| material | dx [mm] | a / delta | particles | f = "
+            + " | ".join(f"{f}" for f in (0.125, 0.375, 0.625, 0.875))
+            + " | mean | quadratic | ADR steps | wall [s] |"
+        )
         w("|---|---:|---:|---:|" + "---:|" * 4 + "---:|---:|---:|---:|")
         for r in res["lefm"]:
             rows = r["rows"]
-            w(f"| {LABEL[r['kind']]} | {r['dx'] * 1e3:g} | {rows[0]['a'] / (M * r['dx']):.1f} | "
-              f"{r['n_plate']:,} per plate | " + " | ".join(_fmt(row["ratio"], 4) for row in rows)
-              + f" | **{_fmt(r['mean_ratio'], 4)}** | {_fmt(r['quadratic'], 5)} | {r['adr_steps']:,}"
-              f"{'' if r['converged'] else ' (not converged)'} | {r['wall_s']:.1f} |")
+            w(
+                f"| {LABEL[r['kind']]} | {r['dx'] * 1e3:g} | {rows[0]['a'] / (M * r['dx']):.1f} | "
+                f"{r['n_plate']:,} per plate | "
+                + " | ".join(_fmt(row["ratio"], 4) for row in rows)
+                + f" | **{_fmt(r['mean_ratio'], 4)}** | {_fmt(r['quadratic'], 5)} | {r['adr_steps']:,}"
+                f"{'' if r['converged'] else ' (not converged)'} | {r['wall_s']:.1f} |"
+            )
         w("")
         for kind in KINDS:
             rs = sorted((r for r in res["lefm"] if r["kind"] == kind), key=lambda r: -r["dx"])
@@ -983,37 +1266,45 @@ def write_report(res: dict, out: Path, *, mode: str, wall: float) -> Path:
             within = all(passes("lefm", r) for r in rs)
             closer = len(rs) < 2 or abs(rs[-1]["mean_ratio"] - 1) < abs(rs[0]["mean_ratio"] - 1)
             spread = max(r["max_ratio"] - r["min_ratio"] for r in rs)
-            w(f"* {LABEL[kind]}: mean {' -> '.join(_fmt(r['mean_ratio'], 3) for r in rs)}; within the band "
-              f"{_verdict(within)}; finer closer to 1 {_verdict(closer) if len(rs) > 1 else '(one resolution)'}; "
-              f"scatter over the tip positions up to {spread:.2f}; the largest ratio of each plate at its tip: "
-              f"{'yes' if all(row['global_max_at_tip'] for r in rs for row in r['rows']) else 'no'}.")
+            w(
+                f"* {LABEL[kind]}: mean {' -> '.join(_fmt(r['mean_ratio'], 3) for r in rs)}; within the band "
+                f"{_verdict(within)}; finer closer to 1 {_verdict(closer) if len(rs) > 1 else '(one resolution)'}; "
+                f"scatter over the tip positions up to {spread:.2f}; the largest ratio of each plate at its tip: "
+                f"{'yes' if all(row['global_max_at_tip'] for r in rs for row in r['rows']) else 'no'}."
+            )
         w(f"\n![lefm]({figs['lefm']})\n")
     if res.get("dynamic"):
         w("## 3. Dynamic propagation\n")
         r0 = res["dynamic"][0]
-        w(f"Strip {r0['length'] * 1e3:g} x {r0['height'] * 1e3:g} mm, dx = {r0['dx'] * 1e3:g} mm, fixed grips two "
-          "rows deep (unbreakable), pre-crack 1.5 H along the mid-line; the grips pre-stretch the strip "
-          "(eps_yy uniform, eps_xx = 0) to a stored energy per unit length G_avail (measured on the ADR-relaxed "
-          "PD field: a column midway between tip and far end), then explicit dynamics from rest. Tip: the "
-          "largest x of the cracked particles (damage rise above 0.8 x the pre-crack faces' damage) within "
-          "2 delta of the axis, connected to the pre-crack tip by gaps of at most 2 delta; sampled every 10 "
-          "steps. Speed: least-squares slope over the tips between a0 + H and L - H (*halves*: the same over "
-          "each half of that window). Freund's equation of motion G_avail (1 - v/c_R) = G_c gives v_F; with the "
-          "measured dissipation per unit crack area Gamma (slope of D over the tip position in the window, per "
-          "thickness) instead of G_c, v_F(Gamma). *Flux*: Gamma / G_avail. Energy balance: (U0 - U - K - D) / U0. "
-          f"Aim for v / v_F: within {BANDS['freund']:.0%}; bands: halves within {BANDS['steady']:.0%}, v < c_R, "
-          f"flux <= 1 + {BANDS['flux']:.0%}.\n")
-        w("| material | G_avail / G_c | safety | v [m/s] | v / c_R | halves [m/s] | v_F [m/s] | v / v_F | "
-          "Gamma / G_c | v / v_F(Gamma) | flux | energy balance | steps | wall [s] | status |")
+        w(
+            f"Strip {r0['length'] * 1e3:g} x {r0['height'] * 1e3:g} mm, dx = {r0['dx'] * 1e3:g} mm, fixed grips two "
+            "rows deep (unbreakable), pre-crack 1.5 H along the mid-line; the grips pre-stretch the strip "
+            "(eps_yy uniform, eps_xx = 0) to a stored energy per unit length G_avail (measured on the ADR-relaxed "
+            "PD field: a column midway between tip and far end), then explicit dynamics from rest. Tip: the "
+            "largest x of the cracked particles (damage rise above 0.8 x the pre-crack faces' damage) within "
+            "2 delta of the axis, connected to the pre-crack tip by gaps of at most 2 delta; sampled every 10 "
+            "steps. Speed: least-squares slope over the tips between a0 + H and L - H (*halves*: the same over "
+            "each half of that window). Freund's equation of motion G_avail (1 - v/c_R) = G_c gives v_F; with the "
+            "measured dissipation per unit crack area Gamma (slope of D over the tip position in the window, per "
+            "thickness) instead of G_c, v_F(Gamma). *Flux*: Gamma / G_avail. Energy balance: (U0 - U - K - D) / U0. "
+            f"Aim for v / v_F: within {BANDS['freund']:.0%}; bands: halves within {BANDS['steady']:.0%}, v < c_R, "
+            f"flux <= 1 + {BANDS['flux']:.0%}.\n"
+        )
+        w(
+            "| material | G_avail / G_c | safety | v [m/s] | v / c_R | halves [m/s] | v_F [m/s] | v / v_F | "
+            "Gamma / G_c | v / v_F(Gamma) | flux | energy balance | steps | wall [s] | status |"
+        )
         w("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|")
         for r in res["dynamic"]:
             vfg = r.get("ratio_freund_gamma") if r.get("v_freund_gamma", 0) > 0.05 * r["c_R"] else None
-            w(f"| {LABEL[r['kind']]} | {r['g_avail'] / G_C:.3f} | {r['safety']} | {_fmt(r.get('speed'), 0)} | "
-              f"{_fmt(r.get('speed_over_cR'))} | {_fmt(r.get('speed_first_half'), 0)} / "
-              f"{_fmt(r.get('speed_second_half'), 0)} | {_fmt(r.get('v_freund'), 0)} | "
-              f"{_fmt(r.get('ratio_freund'))} | {_fmt(r.get('gamma_over_Gc'))} | {_fmt(vfg)} | "
-              f"{_fmt(r.get('flux_ratio'))} | {_fmt(100 * r['balance'], 2)} % | {r['steps']:,} | {r['wall_s']:.1f} | "
-              f"{r['status']} |")
+            w(
+                f"| {LABEL[r['kind']]} | {r['g_avail'] / G_C:.3f} | {r['safety']} | {_fmt(r.get('speed'), 0)} | "
+                f"{_fmt(r.get('speed_over_cR'))} | {_fmt(r.get('speed_first_half'), 0)} / "
+                f"{_fmt(r.get('speed_second_half'), 0)} | {_fmt(r.get('v_freund'), 0)} | "
+                f"{_fmt(r.get('ratio_freund'))} | {_fmt(r.get('gamma_over_Gc'))} | {_fmt(vfg)} | "
+                f"{_fmt(r.get('flux_ratio'))} | {_fmt(100 * r['balance'], 2)} % | {r['steps']:,} | {r['wall_s']:.1f} | "
+                f"{r['status']} |"
+            )
         speeds = ", ".join(f"{LABEL[k]} {elastic(k)['c_R']:.0f} m/s" for k in KINDS)
         w(f"\nc_R: {speeds}.\n")
         for t in _dynamic_findings(res):
@@ -1022,27 +1313,38 @@ def write_report(res: dict, out: Path, *, mode: str, wall: float) -> Path:
     if res.get("energy"):
         w("## 4. Energy conservation\n")
         r0 = res["energy"][0]
-        w(f"Free plate 40 x 20 mm, dx = 1 mm ({r0['n']} particles), a smooth velocity pulse "
-          "v_x = 0.5 m/s exp(-((x - 10 mm) / 8 mm)^2) at t = 0 (no loads; strains a tenth of the failure strain), "
-          "E = K + U over 10^4 steps (sampled every 10). Drift figure: max |E(t) - E(0)| / E(0); trend: change of "
-          "a least-squares line through E over the run (secular drift). Band: max drift <= "
-          f"{BANDS['energy']:.0%} at the default step, |trend| <= {BANDS['energy_trend']:.1%}, no bond broken; "
-          "velocity Verlet's bounded oscillation is second order, so halving the step should divide the maximum by "
-          "about 4 (column *ratio*).\n")
-        w("| material | safety | dt [s] | steps | max drift | ratio to half step | trend | broken bonds | wall [s] | "
-          "verdict |")
+        w(
+            f"Free plate 40 x 20 mm, dx = 1 mm ({r0['n']} particles), a smooth velocity pulse "
+            "v_x = 0.5 m/s exp(-((x - 10 mm) / 8 mm)^2) at t = 0 (no loads; strains a tenth of the failure strain), "
+            "E = K + U over 10^4 steps (sampled every 10). Drift figure: max |E(t) - E(0)| / E(0); trend: change of "
+            "a least-squares line through E over the run (secular drift). Band: max drift <= "
+            f"{BANDS['energy']:.0%} at the default step, |trend| <= {BANDS['energy_trend']:.1%}, no bond broken; "
+            "velocity Verlet's bounded oscillation is second order, so halving the step should divide the maximum by "
+            "about 4 (column *ratio*).\n"
+        )
+        w(
+            "| material | safety | dt [s] | steps | max drift | ratio to half step | trend | broken bonds | wall [s] | "
+            "verdict |"
+        )
         w("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|")
         for r in res["energy"]:
             half = _pick(res["energy"], kind=r["kind"], safety=r["safety"] / 2)
             ratio = r["max_drift"] / half["max_drift"] if half else None
-            w(f"| {LABEL[r['kind']]} | {r['safety']} | {r['dt']:.3e} | {r['steps']:,} | {r['max_drift']:.2e} | "
-              f"{_fmt(ratio, 2)} | {r['trend']:.1e} | {r['broken_bonds']} | {r['wall_s']:.1f} | "
-              f"{_verdict(passes('energy', r))} |")
+            w(
+                f"| {LABEL[r['kind']]} | {r['safety']} | {r['dt']:.3e} | {r['steps']:,} | {r['max_drift']:.2e} | "
+                f"{_fmt(ratio, 2)} | {r['trend']:.1e} | {r['broken_bonds']} | {r['wall_s']:.1f} | "
+                f"{_verdict(passes('energy', r))} |"
+            )
         w(f"\n![energy]({figs['energy']})\n")
     path = out / "report.md"
     path.write_text("\n".join(L) + "\n")
-    meta = {"mode": mode, "wall_s": wall, "machine": platform.machine(), "python": platform.python_version(),
-            "cores": _cpus()}
+    meta = {
+        "mode": mode,
+        "wall_s": wall,
+        "machine": platform.machine(),
+        "python": platform.python_version(),
+        "cores": _cpus(),
+    }
     (out / "results.json").write_text(json.dumps({"meta": meta, **_rounded(res)}, default=float))
     return path
 
@@ -1072,14 +1374,19 @@ def _cpus() -> int:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("--out", default="docs/verification", help="folder of report.md and figures (default: %(default)s)")
     p.add_argument("--quick", action="store_true", help="the small variants of the tests (about a minute)")
-    p.add_argument("--only", nargs="+", choices=("separation", "lefm", "dynamic", "energy"),
-                   help="run these checks only")
-    p.add_argument("--report-only", action="store_true",
-                   help="rewrite report.md and the figures from OUT/results.json without running anything")
+    p.add_argument(
+        "--only", nargs="+", choices=("separation", "lefm", "dynamic", "energy"), help="run these checks only"
+    )
+    p.add_argument(
+        "--report-only",
+        action="store_true",
+        help="rewrite report.md and the figures from OUT/results.json without running anything",
+    )
     p.add_argument("--arch", default="cpu")
     p.add_argument("--precision", default="f64", choices=("f64", "f32"))
     a = p.parse_args(argv)
