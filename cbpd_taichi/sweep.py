@@ -659,6 +659,9 @@ def _record(out_dir, sweep, info):
     )
 
 
+record = _record  # public name (tools/paper/report.py writes sweep.yaml for copied runs with it)
+
+
 def run_sweep(
     sweep_file,
     out_dir,
