@@ -14,7 +14,7 @@ A sweep file (YAML)::
     grid:                               # and/or a cartesian product (label made from the values)
       material.nu: [0.15, 0.25]
     quick: [time.t_end=100e-6]          # overrides of every run in --quick mode (a coarse smoke test)
-    report: {...}                       # free-form settings read by cbpd_taichi.report (c_R, trends, ...)
+    report: {...}                       # free-form settings read by tools/paper/report.py (c_R, trends, ...)
 
 With both ``runs`` and ``grid`` every run is combined with every grid point (label
 ``<run>_<grid label>``). Overrides are applied in this order, a later one winning: ``base``,

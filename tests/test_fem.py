@@ -1,4 +1,4 @@
-"""The scikit-fem reference for the plate with a hole (cbpd_taichi.fem): convergence, symmetry,
+"""The scikit-fem reference for the plate with a hole (tools/paper/fem.py): convergence, symmetry,
 a closed form, and the comparison helpers. Skipped as a whole without scikit-fem (a failure
 under CI=true)."""
 
@@ -10,8 +10,8 @@ from helpers import require_module
 
 require_module("skfem")
 
-from cbpd_taichi import fem  # noqa: E402
-from cbpd_taichi.fem import axis_profiles, relative_l2, solve_plate_hole  # noqa: E402
+from tools.paper import fem  # noqa: E402
+from tools.paper.fem import axis_profiles, relative_l2, solve_plate_hole  # noqa: E402
 
 W, Y0, Y1, C, R, U = 0.05, -0.00075, 0.05075, (0.025, 0.025), 0.005, 2.7541e-4
 HS = (0.008, 0.0056, 0.004, 0.0028)  # target sizes of the convergence study [m]

@@ -1,4 +1,4 @@
-"""The reproduction report's readings studies and benchmarks (cbpd_taichi/report.py, issue 12):
+"""The reproduction report's readings studies and benchmarks (tools/paper/report.py, issue 12):
 the shipped sweep files load, each readings study names a default run that is the shipped scene
 and a paper-literal run that differs by the paper's formulas, and the side-by-side table, the
 crack-angle quantity and the `within` trend give the numbers they are built from."""
@@ -8,8 +8,8 @@ from types import SimpleNamespace
 
 import pytest
 
-from cbpd_taichi import report
 from cbpd_taichi.sweep import load_sweep
+from tools.paper import report
 
 
 def test_every_study_of_the_report_loads_in_both_modes():

@@ -51,7 +51,7 @@ def last_u(run):
 @pytest.mark.slow
 def test_plate_with_a_hole_matches_fem_to_the_readme_figures(tmp_path):
     require_module("skfem")
-    from cbpd_taichi.report import fem_check
+    from tools.paper.report import fem_check
 
     out = tmp_path / "plate"
     r = subprocess.run(

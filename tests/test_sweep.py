@@ -1,4 +1,4 @@
-"""Sweeps (cbpd_taichi.sweep) and the reproduction report (cbpd_taichi.report).
+"""Sweeps (cbpd_taichi.sweep) and the reproduction report (tools/paper/report.py).
 
 The runs use tests/data/tiny.yaml (about a second each). One physical result, three ways: a
 local process pool, a Dask LocalCluster and the command line run by hand must agree.
@@ -14,8 +14,9 @@ import pytest
 import yaml
 from helpers import require_module
 
-from cbpd_taichi import report, sweep
+from cbpd_taichi import sweep
 from cbpd_taichi.sweep import NON_PHYSICAL, SweepFileError, flatten_summary, load_sweep, read_csv, run_sweep
+from tools.paper import report
 
 DATA = Path(__file__).parent / "data"
 TINY = DATA / "tiny.yaml"

@@ -1,6 +1,6 @@
 """FEM reference displacements along the central axes of the plate with a hole (paper Sec. 4, Fig. 8).
 
-Solves the linear elastic problem with scikit-fem (cbpd_taichi.fem) and writes the two axis profiles
+Solves the linear elastic problem with scikit-fem (tools/paper/fem.py) and writes the two axis profiles
 side by side to a CSV file: the horizontal axis y = 25 mm (x, u_x, u_y) and the vertical axis
 x = 25 mm (y, u_x, u_y), in metres; nan inside the hole.
 
@@ -10,11 +10,15 @@ x = 25 mm (y, u_x, u_y), in metres; nan inside the hole.
 from __future__ import annotations
 
 import argparse
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-from cbpd_taichi.fem import axis_profiles, solve_plate_hole
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # the repository root, for tools.paper
+
+from tools.paper.fem import axis_profiles, solve_plate_hole  # noqa: E402
 
 COLUMNS = ["x_m", "ux_horizontal_m", "uy_horizontal_m", "y_m", "ux_vertical_m", "uy_vertical_m"]
 

@@ -12,6 +12,9 @@ Layout of the output folder (SI units in every CSV and JSON):
 * ``figures/``          PNG figures (matplotlib, Agg backend, imported only here);
 * ``report.md``         the report; ``report.json`` the same numbers, machine readable.
 
+This module and :mod:`tools.paper.fem` are the paper's tooling: they live in the repository's
+``tools/paper/``, not in the installed package ``cbpd_taichi``, and use only its public names.
+
 A study is a sweep file (``scenes/sweeps/*.yaml``). Its runs carry ``reference:`` values (the
 paper's, SI units) and its ``report:`` section gives the settings this module reads:
 
@@ -54,8 +57,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from . import __version__
-from .sweep import Sweep, SweepRun, load_sweep, read_csv, run_sweeps
+from cbpd_taichi import __version__
+from cbpd_taichi.sweep import Sweep, SweepRun, load_sweep, read_csv, run_sweeps
 
 STUDIES = (
     "notched_beam_readings",
@@ -93,7 +96,7 @@ PLATE_QUICK = ["lattice.dx=0.001", "horizon.delta=0.003015", "geometry.shapes.0.
 
 
 def sweeps_dir() -> Path:
-    from . import registry
+    from cbpd_taichi import registry
 
     return registry.scenes_dir() / "sweeps"
 
@@ -385,8 +388,8 @@ def last_state(run_dir):
 
 def run_specimen(run_dir):
     """(validated scene, specimen) rebuilt from a run folder's config.yaml."""
-    from . import schema
-    from .model import build_specimen
+    from cbpd_taichi import schema
+    from cbpd_taichi.model import build_specimen
 
     cfg = Path(run_dir) / "config.yaml"
     scene = schema.validate(yaml.safe_load(cfg.read_text()), cfg)
@@ -512,7 +515,7 @@ def fig_damage(study: Study, path: Path):
 # ---------------------------------------------------------------------------------------- FEM check
 def plate_hole_sweep(quick: bool, extra=()) -> Sweep:
     """The plate with a hole as a one-run sweep (quick: dx = 1 mm)."""
-    from . import registry
+    from cbpd_taichi import registry
 
     path = registry.resolve("plate_hole").resolve()
     ov = (PLATE_QUICK if quick else []) + ["output.frames=1"] + list(extra)
@@ -531,7 +534,7 @@ def plate_hole_sweep(quick: bool, extra=()) -> Sweep:
 
 
 def fem_check(run_dir, *, h=0.001, order=2, n_profile=201) -> dict:
-    """The plate-with-a-hole run against the FEM reference (:mod:`cbpd_taichi.fem`).
+    """The plate-with-a-hole run against the FEM reference (:mod:`tools.paper.fem`).
 
     The FEM problem takes the run's E, nu, plane, plate and hole; its loaded edges are the mean
     heights of the moved particle rows and its edge displacement their mean displacement, so
@@ -1112,7 +1115,7 @@ def _reusable(sweep: Sweep, sweep_dir: Path) -> bool:
     if not (old == new and [r["label"] for r in rows] == [r.label for r in sweep.runs]):
         return False
     # the same overrides of an edited scene are another simulation: compare the resolved scenes
-    from . import schema
+    from cbpd_taichi import schema
 
     for r in sweep.runs:
         cfg = sweep_dir / r.label / "config.yaml"
@@ -1128,7 +1131,7 @@ def _reusable(sweep: Sweep, sweep_dir: Path) -> bool:
 def _config_key(sw: Sweep, run: SweepRun) -> str:
     """The fully resolved scene of a run (defaults filled in, units converted) as a string:
     two runs with the same key are the same simulation."""
-    from . import schema
+    from cbpd_taichi import schema
 
     raw = yaml.safe_load(Path(sw.scene_path).read_text())
     sc = schema.validate(schema.apply_overrides(raw, list(run.overrides), sw.scene_path), sw.scene_path)
@@ -1142,7 +1145,7 @@ def run_deduplicated(items, *, workers, scheduler=None, quiet=False):
     and every sweep's sweep.csv and sweep.yaml then list all of its runs, as if each had run."""
     from dataclasses import replace
 
-    from .sweep import _record, write_csv
+    from cbpd_taichi.sweep import record, write_csv
 
     seen, keep, copies = {}, [], []
     for k, (sw, od) in enumerate(items):
@@ -1175,7 +1178,7 @@ def run_deduplicated(items, *, workers, scheduler=None, quiet=False):
             res[r.label] = s
             info[r.label] = {q: s.get(q) for q in ("n_particles", "n_bonds", "dt", "n_steps")}
         write_csv(od / "sweep.csv", sw, res)
-        _record(od, sw, info)
+        record(od, sw, info)
         if not quiet:
             names = [f"{c[1]} (= {c[2].parent.name}/{c[2].name})" for c in copies if c[0] == k]
             print(f"sweep {sw.name}: copied {', '.join(names)}", flush=True)
@@ -1318,7 +1321,7 @@ def main(argv=None) -> int:
     import argparse
     import sys
 
-    from .schema import SceneFileError
+    from cbpd_taichi.schema import SceneFileError
 
     ap = argparse.ArgumentParser(
         prog="tools/reproduce_paper.py",

@@ -9,7 +9,8 @@ hole is represented to O(h^3) and the P2 solution converges at its optimal rate)
 Units are SI throughout: lengths and displacements in metres [m], moduli in pascals [Pa].
 
 scikit-fem is an optional dependency, imported lazily inside the functions: importing this module
-(or :mod:`cbpd_taichi`) does not need it.
+(or :mod:`tools.paper.report`) does not need it. This module is the paper's tooling (tools/paper/),
+not part of the installed package.
 
 Boundary-value problem (the paper's / Madenci & Oterkus' plate-with-a-hole example)::
 
