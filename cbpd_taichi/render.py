@@ -308,8 +308,9 @@ _GGUI_FAILURE: list[str] = []  # reason of the first failed attempt (Vulkan does
 
 
 @contextlib.contextmanager
-def _quiet_taichi():
-    """Silence Taichi warnings (GGUI's staging kernels warn about f64 -> f32 under default_fp=f64)."""
+def quiet_taichi():
+    """Context manager: Taichi logs only errors inside it (GGUI's staging kernels warn about
+    f64 -> f32 under default_fp=f64); the previous level is restored on exit."""
     from taichi import _logging
 
     levels = ("trace", "debug", "info", "warn", "error", "critical")
@@ -324,6 +325,9 @@ def _quiet_taichi():
         ti.set_logging_level(current)
 
 
+_quiet_taichi = quiet_taichi  # the former private name, kept while callers switch
+
+
 def _acquire_window(size):
     size = (int(size[0]), int(size[1]))
     if _WINDOW["window"] is not None and _WINDOW["size"] == size:
@@ -332,7 +336,7 @@ def _acquire_window(size):
         raise RuntimeError(_GGUI_FAILURE[0])
     _release_window()
     try:
-        with _quiet_taichi():
+        with quiet_taichi():
             win = ti.ui.Window("cbpd", size, show_window=False)
     except Exception as exc:  # no Vulkan, no GGUI in this build, ...
         _GGUI_FAILURE.append(f"{type(exc).__name__}: {exc}")
@@ -644,7 +648,7 @@ class Renderer:
         self._window = win
         canvas = win.get_canvas()
         canvas.set_background_color(tuple(c / 255.0 for c in self.background))
-        with _quiet_taichi():
+        with quiet_taichi():
             canvas.circles(self._gpos, radius=float(radius) / H, per_vertex_color=self._gcol)
             buf = win.get_image_buffer_as_numpy()  # (W, H, 4) float, [x, y] with y up
         rgb = np.rint(np.clip(buf[:, :, :3], 0.0, 1.0) * 255.0).astype(np.uint8)
