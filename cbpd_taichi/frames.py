@@ -30,7 +30,7 @@ def field_of(state: dict, field: str) -> np.ndarray:
 def default_size(x: np.ndarray, width: int = 960) -> tuple[int, int]:
     span = np.ptp(x, axis=0)
     aspect = span[1] / max(span[0], 1e-30)
-    # room for the colour bar on the right and the header line
+    # room for the colour bar on the right, the header line and the scale bar's row
     h = int(np.clip(round((width - 140) * aspect + 60), 240, 1.2 * width))
     return width, h + (h % 2)
 

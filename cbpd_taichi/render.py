@@ -1,8 +1,12 @@
 """Rendering of particle fields to images, GIFs and MP4s.
 
-Two back ends draw the particles; the overlay (colour bar, tick labels, time
-label) is drawn afterwards in numpy with a built-in 5x7 bitmap font, so it is
-identical on both:
+Two back ends draw the particles; the overlay is drawn afterwards in numpy (text
+with :mod:`cbpd_taichi.font`), so it is identical on both: the field's name and SI
+units (``damage [-]``, ``|u| [m]``, ``W [J/m^3], log scale``) and the simulated time in
+the header, a colour bar with its max, middle and min values on the right, and a
+length scale bar (1, 2 or 5 x 10^k mm, about a fifth of the view's width) under the
+specimen.  Colour maps: viridis for continuous fields, plasma at sqrt(damage) for
+damage (``_CMAPS`` says why):
 
 * ``raster``: a pure-Taichi rasteriser (fields allocated once per
   :class:`Renderer`); every particle is splatted as a filled disc by one flat
@@ -33,9 +37,11 @@ from pathlib import Path
 import numpy as np
 import taichi as ti
 
-FIELDS = {  # name -> (label for the colour bar, units)
+from . import font as _font
+
+FIELDS = {  # name -> (symbol drawn on the frame, SI units)
     "damage": ("damage", "-"),
-    "energy": ("strain-energy density (log10)", "J/m^3"),
+    "energy": ("W", "J/m^3"),  # strain-energy density, drawn on a log scale
     "displacement": ("|u|", "m"),
     "ux": ("u_x", "m"),
     "uy": ("u_y", "m"),
@@ -46,34 +52,89 @@ BACKENDS = ("auto", "raster", "ggui")
 
 # --------------------------------------------------------------------------- colour maps
 
-# blue -> cyan -> yellow -> red, like the damage maps of the paper (0 blue, 1 red)
+# Control points (index into the 256-entry table, R, G, B) of matplotlib's "viridis" and
+# "plasma" (matplotlib/_cm_listed.py, _viridis_data and _plasma_data, by Nathaniel J. Smith,
+# Stefan van der Walt and Eric Firing, CC0; "A Better Default Colormap for Matplotlib",
+# SciPy 2015): every 8th entry and the last, times 255, rounded.  Linear interpolation
+# between them stays within 3/255 of the full tables (tests/test_render.py checks it against
+# matplotlib where installed); matplotlib is not imported here.
+# fmt: off
+_VIRIDIS = (
+    (0, 68, 1, 84), (8, 71, 13, 96), (16, 72, 24, 106), (24, 72, 35, 116), (32, 71, 45, 123), (40, 69, 55, 129),
+    (48, 66, 64, 134), (56, 62, 73, 137), (64, 59, 82, 139), (72, 55, 91, 141), (80, 51, 99, 141), (88, 47, 107, 142),
+    (96, 44, 114, 142), (104, 41, 122, 142), (112, 38, 130, 142), (120, 35, 137, 142), (128, 33, 145, 140),
+    (136, 31, 152, 139), (144, 31, 160, 136), (152, 34, 167, 133), (160, 40, 174, 128), (168, 50, 182, 122),
+    (176, 63, 188, 115), (184, 78, 195, 107), (192, 94, 201, 98), (200, 112, 207, 87), (208, 132, 212, 75),
+    (216, 152, 216, 62), (224, 173, 220, 48), (232, 194, 223, 35), (240, 216, 226, 25), (248, 236, 229, 27),
+    (255, 253, 231, 37),
+)
+_PLASMA = (
+    (0, 13, 8, 135), (8, 34, 6, 144), (16, 49, 5, 151), (24, 63, 4, 156), (32, 76, 2, 161), (40, 89, 1, 165),
+    (48, 102, 0, 167), (56, 114, 1, 168), (64, 126, 3, 168), (72, 138, 9, 165), (80, 149, 17, 161),
+    (88, 160, 26, 156), (96, 170, 35, 149), (104, 179, 44, 142), (112, 188, 53, 135), (120, 196, 62, 127),
+    (128, 204, 71, 120), (136, 211, 81, 113), (144, 218, 90, 106), (152, 224, 99, 99), (160, 230, 108, 92),
+    (168, 235, 118, 85), (176, 240, 128, 78), (184, 245, 139, 71), (192, 248, 149, 64), (200, 251, 161, 57),
+    (208, 253, 172, 51), (216, 254, 184, 44), (224, 253, 197, 39), (232, 252, 210, 37), (240, 248, 223, 37),
+    (248, 244, 237, 39), (255, 240, 249, 33),
+)
+# fmt: on
+
+
+def _table(points):
+    p = np.asarray(points, dtype=float)
+    return p[:, 0] / 255.0, p[:, 1:]
+
+
+# name -> (knots in [0, 1], (k, 3) RGB 0..255, exponent applied to the normalised value)
 _CMAPS = {
-    "damage": (
+    # continuous fields: perceptually uniform, lightness rising monotonically
+    "viridis": (*_table(_VIRIDIS), 1.0),
+    # damage: plasma at sqrt(d), chosen for cracks.  A crack's face particles hold damage
+    # 0.25-0.45 (analysis.face_damage; the crack threshold, analysis.default_damage_threshold,
+    # is 0.8 of it: 0.20-0.36 over square and hex lattices, m = 1.5-5), the first third of a
+    # linear map, where intact and cracked differ by only 14-24 in CIE L*; at sqrt(d) a
+    # particle at the threshold is already near half-way (L* 46-58 against 15 for intact),
+    # fully broken is the map's light end (L* 94), and lightness still rises monotonically
+    # (unlike the paper's rainbow, whose cyan-yellow middle is lighter than its red "broken"
+    # end).  Plasma's dark blue to yellow also keeps damage frames apart from viridis ones.
+    "damage": (*_table(_PLASMA), 0.5),
+    # the paper's blue -> cyan -> yellow -> red, for side-by-side comparison with its figures
+    "rainbow": (
         np.array([0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0]),
         np.array([[0, 0, 255], [0, 255, 255], [255, 255, 0], [255, 0, 0]], dtype=float),
+        1.0,
     ),
-    "gray": (np.array([0.0, 1.0]), np.array([[0, 0, 0], [255, 255, 255]], dtype=float)),
+    "gray": (np.array([0.0, 1.0]), np.array([[0, 0, 0], [255, 255, 255]], dtype=float), 1.0),
 }
+FIELD_CMAPS = {"damage": "damage"}  # every other field: "viridis"
 NAN_COLOR = (128, 128, 128)
+
+
+def cmap_for(field: str) -> str:
+    """The colour map a field is drawn with by default: 'damage' for damage, else 'viridis'."""
+    return FIELD_CMAPS.get(field, "viridis")
 
 
 def colormap(values: np.ndarray, vmin: float, vmax: float, name: str = "damage") -> np.ndarray:
     """(n,) floats -> (n, 3) uint8 RGB.
 
-    ``'damage'``: piecewise-linear blue (vmin) -> cyan -> yellow -> red (vmax);
-    ``'gray'``: black -> white.  Values are clipped to ``[vmin, vmax]``; NaN maps
-    to grey (128, 128, 128).  If ``vmax <= vmin`` every finite value maps to the
-    vmin colour.  Pure numpy, deterministic.
+    ``'viridis'``: matplotlib's viridis (dark purple at vmin, yellow at vmax); ``'damage'``:
+    matplotlib's plasma at ``sqrt((v - vmin) / (vmax - vmin))`` (why: see ``_CMAPS``);
+    ``'rainbow'``: piecewise-linear blue -> cyan -> yellow -> red; ``'gray'``: black -> white.
+    Values are clipped to ``[vmin, vmax]``; NaN maps to grey (128, 128, 128).  If
+    ``vmax <= vmin`` every finite value maps to the vmin colour.  Pure numpy, deterministic.
     """
     if name not in _CMAPS:
         raise ValueError(f"unknown colour map {name!r}; choose one of {tuple(_CMAPS)}")
-    knots, rgb = _CMAPS[name]
+    knots, rgb, power = _CMAPS[name]
     v = np.asarray(values, dtype=float).reshape(-1)
     span = float(vmax) - float(vmin)
     with np.errstate(invalid="ignore"):
         s = (v - float(vmin)) / span if span > 0 else np.zeros_like(v)
     nan = np.isnan(s)
     s = np.clip(np.where(nan, 0.0, s), 0.0, 1.0)
+    if power != 1.0:
+        s = s**power
     out = np.empty((v.size, 3), dtype=np.uint8)
     for c in range(3):
         out[:, c] = np.rint(np.interp(s, knots, rgb[:, c])).astype(np.uint8)
@@ -86,135 +147,38 @@ def deformed(positions_ref: np.ndarray, u: np.ndarray, magnification: float = 1.
     return np.asarray(positions_ref, dtype=float) + float(magnification) * np.asarray(u, dtype=float)
 
 
-# --------------------------------------------------------------------------- bitmap font
-
-_GLYPH_W, _GLYPH_H, _ADVANCE = 5, 9, 6  # 5x7 glyphs (+2 rows for descenders), 1 px spacing
-
-# fmt: off
-_FONT_ROWS = {
-    " ": [],
-    "0": [".###.", "#...#", "#..##", "#.#.#", "##..#", "#...#", ".###."],
-    "1": ["..#..", ".##..", "..#..", "..#..", "..#..", "..#..", ".###."],
-    "2": [".###.", "#...#", "....#", "...#.", "..#..", ".#...", "#####"],
-    "3": ["#####", "...#.", "..#..", "...#.", "....#", "#...#", ".###."],
-    "4": ["...#.", "..##.", ".#.#.", "#..#.", "#####", "...#.", "...#."],
-    "5": ["#####", "#....", "####.", "....#", "....#", "#...#", ".###."],
-    "6": ["..##.", ".#...", "#....", "####.", "#...#", "#...#", ".###."],
-    "7": ["#####", "....#", "...#.", "..#..", ".#...", ".#...", ".#..."],
-    "8": [".###.", "#...#", "#...#", ".###.", "#...#", "#...#", ".###."],
-    "9": [".###.", "#...#", "#...#", ".####", "....#", "...#.", ".##.."],
-    "A": [".###.", "#...#", "#...#", "#####", "#...#", "#...#", "#...#"],
-    "B": ["####.", "#...#", "#...#", "####.", "#...#", "#...#", "####."],
-    "C": [".###.", "#...#", "#....", "#....", "#....", "#...#", ".###."],
-    "D": ["###..", "#..#.", "#...#", "#...#", "#...#", "#..#.", "###.."],
-    "E": ["#####", "#....", "#....", "####.", "#....", "#....", "#####"],
-    "F": ["#####", "#....", "#....", "####.", "#....", "#....", "#...."],
-    "G": [".###.", "#...#", "#....", "#.###", "#...#", "#...#", ".####"],
-    "H": ["#...#", "#...#", "#...#", "#####", "#...#", "#...#", "#...#"],
-    "I": [".###.", "..#..", "..#..", "..#..", "..#..", "..#..", ".###."],
-    "J": ["..###", "...#.", "...#.", "...#.", "...#.", "#..#.", ".##.."],
-    "K": ["#...#", "#..#.", "#.#..", "##...", "#.#..", "#..#.", "#...#"],
-    "L": ["#....", "#....", "#....", "#....", "#....", "#....", "#####"],
-    "M": ["#...#", "##.##", "#.#.#", "#.#.#", "#...#", "#...#", "#...#"],
-    "N": ["#...#", "#...#", "##..#", "#.#.#", "#..##", "#...#", "#...#"],
-    "O": [".###.", "#...#", "#...#", "#...#", "#...#", "#...#", ".###."],
-    "P": ["####.", "#...#", "#...#", "####.", "#....", "#....", "#...."],
-    "Q": [".###.", "#...#", "#...#", "#...#", "#.#.#", "#..#.", ".##.#"],
-    "R": ["####.", "#...#", "#...#", "####.", "#.#..", "#..#.", "#...#"],
-    "S": [".####", "#....", "#....", ".###.", "....#", "....#", "####."],
-    "T": ["#####", "..#..", "..#..", "..#..", "..#..", "..#..", "..#.."],
-    "U": ["#...#", "#...#", "#...#", "#...#", "#...#", "#...#", ".###."],
-    "V": ["#...#", "#...#", "#...#", "#...#", "#...#", ".#.#.", "..#.."],
-    "W": ["#...#", "#...#", "#...#", "#.#.#", "#.#.#", "#.#.#", ".#.#."],
-    "X": ["#...#", "#...#", ".#.#.", "..#..", ".#.#.", "#...#", "#...#"],
-    "Y": ["#...#", "#...#", ".#.#.", "..#..", "..#..", "..#..", "..#.."],
-    "Z": ["#####", "....#", "...#.", "..#..", ".#...", "#....", "#####"],
-    "a": [".....", ".....", ".###.", "....#", ".####", "#...#", ".####"],
-    "b": ["#....", "#....", "#.##.", "##..#", "#...#", "#...#", "####."],
-    "c": [".....", ".....", ".###.", "#....", "#....", "#...#", ".###."],
-    "d": ["....#", "....#", ".##.#", "#..##", "#...#", "#...#", ".####"],
-    "e": [".....", ".....", ".###.", "#...#", "#####", "#....", ".###."],
-    "f": ["..##.", ".#..#", ".#...", "###..", ".#...", ".#...", ".#..."],
-    "g": [".....", ".....", ".####", "#...#", "#...#", "#...#", ".####", "....#", ".###."],
-    "h": ["#....", "#....", "#.##.", "##..#", "#...#", "#...#", "#...#"],
-    "i": ["..#..", ".....", ".##..", "..#..", "..#..", "..#..", ".###."],
-    "j": ["...#.", ".....", "..##.", "...#.", "...#.", "...#.", "...#.", "#..#.", ".##.."],
-    "k": ["#....", "#....", "#..#.", "#.#..", "##...", "#.#..", "#..#."],
-    "l": [".##..", "..#..", "..#..", "..#..", "..#..", "..#..", ".###."],
-    "m": [".....", ".....", "##.#.", "#.#.#", "#.#.#", "#.#.#", "#.#.#"],
-    "n": [".....", ".....", "#.##.", "##..#", "#...#", "#...#", "#...#"],
-    "o": [".....", ".....", ".###.", "#...#", "#...#", "#...#", ".###."],
-    "p": [".....", ".....", "####.", "#...#", "#...#", "#...#", "####.", "#....", "#...."],
-    "q": [".....", ".....", ".####", "#...#", "#...#", "#...#", ".####", "....#", "....#"],
-    "r": [".....", ".....", "#.##.", "##..#", "#....", "#....", "#...."],
-    "s": [".....", ".....", ".####", "#....", ".###.", "....#", "####."],
-    "t": [".#...", ".#...", "###..", ".#...", ".#...", ".#..#", "..##."],
-    "u": [".....", ".....", "#...#", "#...#", "#...#", "#..##", ".##.#"],
-    "v": [".....", ".....", "#...#", "#...#", "#...#", ".#.#.", "..#.."],
-    "w": [".....", ".....", "#...#", "#...#", "#.#.#", "#.#.#", ".#.#."],
-    "x": [".....", ".....", "#...#", ".#.#.", "..#..", ".#.#.", "#...#"],
-    "y": [".....", ".....", "#...#", "#...#", "#...#", "#...#", ".####", "....#", ".###."],
-    "z": [".....", ".....", "#####", "...#.", "..#..", ".#...", "#####"],
-    ".": [".....", ".....", ".....", ".....", ".....", ".##..", ".##.."],
-    ",": [".....", ".....", ".....", ".....", ".....", ".##..", "..#..", ".#..."],
-    ":": [".....", ".##..", ".##..", ".....", ".##..", ".##..", "....."],
-    "=": [".....", ".....", "#####", ".....", "#####", ".....", "....."],
-    "-": [".....", ".....", ".....", "#####", ".....", ".....", "....."],
-    "+": [".....", "..#..", "..#..", "#####", "..#..", "..#..", "....."],
-    "/": [".....", "....#", "...#.", "..#..", ".#...", "#....", "....."],
-    "^": ["..#..", ".#.#.", "#...#", ".....", ".....", ".....", "....."],
-    "(": ["...#.", "..#..", ".#...", ".#...", ".#...", "..#..", "...#."],
-    ")": [".#...", "..#..", "...#.", "...#.", "...#.", "..#..", ".#..."],
-    "[": [".###.", ".#...", ".#...", ".#...", ".#...", ".#...", ".###."],
-    "]": [".###.", "...#.", "...#.", "...#.", "...#.", "...#.", ".###."],
-    "|": ["..#..", "..#..", "..#..", "..#..", "..#..", "..#..", "..#..", "..#.."],
-    "_": [".....", ".....", ".....", ".....", ".....", ".....", ".....", "#####"],
-    "%": ["##...", "##..#", "...#.", "..#..", ".#...", "#..##", "...##"],
-    "*": [".....", "..#..", "#.#.#", ".###.", "#.#.#", "..#..", "....."],
-    "?": [".###.", "#...#", "....#", "...#.", "..#..", ".....", "..#.."],
-}
-# fmt: on
+def field_label(field: str) -> str:
+    """The label drawn on a frame: the field's symbol and SI units, e.g. 'damage [-]', '|u| [m]',
+    'W [J/m^3], log scale' (the energy is coloured by log10 W; its colour bar shows W)."""
+    name, units = FIELDS[field]
+    return f"{name} [{units}]" + (", log scale" if field == "energy" else "")
 
 
-def _glyph_bitmaps():
-    out = {}
-    for ch, rows in _FONT_ROWS.items():
-        g = np.zeros((_GLYPH_H, _GLYPH_W), dtype=bool)
-        for r, row in enumerate(rows):
-            g[r] = [c == "#" for c in row]
-        out[ch] = g
-    return out
+_TICK_ROOM = "-8.88e-88"  # the widest tick value format_tick writes: the colour bar's panel fits it
 
 
-_GLYPHS = _glyph_bitmaps()
+def scale_bar_length(width_m: float) -> float:
+    """A round length [m] for the scale bar: 1, 2 or 5 x 10^k mm, the one nearest (on a log
+    scale) to a fifth of ``width_m``, the drawn width [m]."""
+    target = 0.2 * float(width_m) * 1e3  # mm
+    if not (target > 0 and math.isfinite(target)):
+        raise ValueError(f"width must be positive and finite, got {width_m!r}")
+    k = math.floor(math.log10(target))
+    cands = [m * 10.0**e for e in (k - 1, k, k + 1) for m in (1.0, 2.0, 5.0)]
+    best = min(cands, key=lambda c: abs(math.log(c / target)))
+    return float(f"{best:.1g}") * 1e-3
 
 
-def text_bitmap(text: str, scale: int = 1) -> np.ndarray:
-    """Boolean mask (rows, cols) of ``text`` in the built-in font, magnified ``scale`` times.
-
-    Unknown characters are drawn as '?'.  Height is 9*scale; width 6*len-1 (times scale).
-    """
-    n = len(text)
-    if n == 0:
-        return np.zeros((_GLYPH_H * scale, 0), dtype=bool)
-    m = np.zeros((_GLYPH_H, _ADVANCE * n - 1), dtype=bool)
-    for k, ch in enumerate(text):
-        m[:, k * _ADVANCE : k * _ADVANCE + _GLYPH_W] = _GLYPHS.get(ch, _GLYPHS["?"])
-    if scale > 1:
-        m = np.repeat(np.repeat(m, scale, axis=0), scale, axis=1)
-    return m
+def _rounder_below(length: float) -> float:
+    """The next smaller 1-2-5 x 10^k length: 5 -> 2 -> 1 -> 0.5 (x 10^k)."""
+    e = math.floor(math.log10(length) + 1e-9)
+    m = round(length / 10.0**e)
+    return float(f"{ {5: 2.0, 2: 1.0}.get(m, 0.5) * 10.0**e:.1g}")
 
 
-def _blit(img: np.ndarray, mask: np.ndarray, row: int, col: int, color) -> None:
-    """Paint ``mask`` (bool) onto ``img`` (H, W, 3) with top-left at (row, col), clipped."""
-    H, W = img.shape[:2]
-    h, w = mask.shape
-    r0, c0 = max(row, 0), max(col, 0)
-    r1, c1 = min(row + h, H), min(col + w, W)
-    if r0 >= r1 or c0 >= c1:
-        return
-    sub = mask[r0 - row : r1 - row, c0 - col : c1 - col]
-    img[r0:r1, c0:c1][sub] = color
+def format_length_mm(length_m: float) -> str:
+    """'10 mm', '0.5 mm', '2000 mm' (no exponent; lengths from :func:`scale_bar_length`)."""
+    return f"{np.format_float_positional(float(length_m) * 1e3, precision=6, trim='-')} mm"
 
 
 def format_tick(v: float) -> str:
@@ -410,8 +374,10 @@ class Renderer:
     construction ``self.backend`` is the back end in use and ``self.reason`` one
     sentence saying which and why.
 
-    Keyword-only extras: ``font_scale`` (integer text magnification; default from the
-    image size), ``cmap`` (colour map name), ``energy_decades`` (decades shown below the
+    Keyword-only extras: ``colorbar`` (colour bar, its values and the field's label),
+    ``hud`` (time text and length scale bar), ``font_size`` (text size [px]; default
+    1.5 % of the width, 10 px at least), ``cmap`` (colour map name for every field;
+    default :func:`cmap_for` each field), ``energy_decades`` (decades shown below the
     maximum for the log10 energy map when ``vmin`` is not given), ``max_particles``
     (pre-allocate the GGUI particle fields; otherwise allocated at the first frame and
     grown only if a later frame has more particles).
@@ -425,8 +391,8 @@ class Renderer:
         background=(255, 255, 255),
         colorbar=True,
         hud=True,
-        font_scale: int | None = None,
-        cmap: str = "damage",
+        font_size: int | None = None,
+        cmap: str | None = None,
         energy_decades: float = 6.0,
         max_particles: int | None = None,
     ):
@@ -435,7 +401,7 @@ class Renderer:
             raise ValueError(f"size must be positive, got {size!r}")
         if backend not in BACKENDS:
             raise ValueError(f"unknown backend {backend!r}; choose one of {BACKENDS}")
-        if cmap not in _CMAPS:
+        if cmap is not None and cmap not in _CMAPS:
             raise ValueError(f"unknown colour map {cmap!r}; choose one of {tuple(_CMAPS)}")
         self.size = (W, H)
         self.background = tuple(int(np.clip(c, 0, 255)) for c in background)
@@ -443,9 +409,10 @@ class Renderer:
         self.hud = bool(hud)
         self.cmap = cmap
         self.energy_decades = float(energy_decades)
-        self.font_scale = int(font_scale) if font_scale else max(1, int(round(min(W, H) / 250)))
+        self.font_size = int(font_size) if font_size else int(np.clip(round(0.015 * W), 10, max(10, H // 12)))
         self.text_color = (0, 0, 0) if sum(self.background) > 3 * 127 else (255, 255, 255)
         self.view: View | None = None
+        self.scale_bar = None  # after a frame with the hud: (length [m], its label, (row0, row1, col0, col1))
         self._gpos = self._gcol = None
         self._gcap = 0
         self._window = None
@@ -477,25 +444,35 @@ class Renderer:
     # ---------------------------------------------------------------- layout
 
     def _layout(self):
-        """Pixel rectangles: plot area (y up), colour bar (rows from the top), header height."""
+        """Pixel rectangles: plot area (x0, y0, x1, y1; y up), colour bar (col0, col1, row_top,
+        row_bottom; rows from the top), header and footer heights, padding, text line height."""
         W, H = self.size
-        s = self.font_scale
-        pad = 4 * s
-        header = 2 * pad + _GLYPH_H * s if (self.hud or self.colorbar) else pad
-        self._tick_chars = 9
-        bar_w = 8 * s
-        tick_len = 2 * s
-        tick_w = (_ADVANCE * self._tick_chars - 1) * s
-        panel_w = pad + bar_w + tick_len + s + tick_w + pad if self.colorbar else pad
+        fs = self.font_size
+        line = _font.line_height(fs)
+        pad = max(2, fs // 3)
+        header = 2 * pad + line if (self.hud or self.colorbar) else pad
+        footer = 2 * pad + line if self.hud else pad  # the scale bar's row
+        bar_w = max(6, int(round(0.7 * fs)))
+        tick_len = max(2, fs // 4)
+        tick_w = _font.text_width(_TICK_ROOM, fs)
+        panel_w = pad + bar_w + tick_len + pad // 2 + tick_w + pad if self.colorbar else pad
         x0, x1 = pad, max(W - panel_w, pad + 1)
-        y0, y1 = pad, max(H - header, pad + 1)
+        y0, y1 = footer, max(H - header, footer + 1)
         bar = None
         if self.colorbar:
             bx0 = W - panel_w + pad
-            top = header + (_GLYPH_H * s) // 2
-            bottom = H - pad - (_GLYPH_H * s) // 2 - s
-            bar = (bx0, bx0 + bar_w, top, max(bottom, top + 2))  # (col0, col1, row_top, row_bottom)
-        return {"plot": (x0, y0, x1, y1), "bar": bar, "pad": pad, "tick_len": tick_len}
+            top = header + line // 2
+            bottom = H - footer - line // 2
+            bar = (bx0, bx0 + bar_w, top, max(bottom, top + 2))
+        return {
+            "plot": (x0, y0, x1, y1),
+            "bar": bar,
+            "pad": pad,
+            "tick_len": tick_len,
+            "line": line,
+            "header": header,
+            "footer": footer,
+        }
 
     def make_view(self, bounds, dx: float) -> View:
         """The world -> pixel mapping for ``bounds`` = (xmin, xmax, ymin, ymax) and spacing ``dx``."""
@@ -566,7 +543,8 @@ class Renderer:
         ``positions`` (n, 2) [m] as drawn; ``values`` (n,) raw field values; ``dx`` lattice
         spacing [m]; ``t`` simulated time [s] (shown in microseconds); ``bounds`` =
         (xmin, xmax, ymin, ymax) [m] fixes the view (default: bounding box + 2 dx);
-        ``label`` overrides the colour-bar label.  The mapping used is kept in ``self.view``.
+        ``label`` overrides the field's label (:func:`field_label`).  The mapping used is kept in
+        ``self.view``, the scale bar drawn in ``self.scale_bar``.
         """
         pos = np.asarray(positions, dtype=float)
         if pos.ndim != 2 or pos.shape[1] != 2:
@@ -589,7 +567,8 @@ class Renderer:
         self.view = view
 
         shown, lo, hi = self.field_values(vals_in, field, vmin, vmax)
-        colors = colormap(shown, lo, hi, self.cmap)
+        cmap = self.cmap or cmap_for(field)
+        colors = colormap(shown, lo, hi, cmap)
         # pixel coordinates, y up
         pix = np.empty((int(ok.sum()), 2), dtype=np.float32)
         pix[:, 0] = view.ox + (pos[ok, 0] - view.bounds[0]) * view.scale
@@ -600,9 +579,9 @@ class Renderer:
             img = self._draw_raster(pix, colors, view.radius)
         else:
             img = self._draw_ggui(pix, colors, view.radius)
-        name, units = FIELDS[field]
-        text = label if label is not None else (name if units in ("-", "") else f"{name} [{units}]")
-        self._overlay(img, lo, hi, text, t)
+        text = label if label is not None else field_label(field)
+        tick = (lambda v: format_tick(10.0**v)) if field == "energy" else format_tick
+        self._overlay(img, lo, hi, text, t, cmap, tick)
         return img
 
     def _draw_raster(self, pix, colors, radius):
@@ -654,11 +633,12 @@ class Renderer:
         rgb = np.rint(np.clip(buf[:, :, :3], 0.0, 1.0) * 255.0).astype(np.uint8)
         return np.ascontiguousarray(rgb.transpose(1, 0, 2)[::-1])
 
-    def _overlay(self, img, lo, hi, label, t):
-        """Background outside the plot area, colour bar with ticks, its label, time text."""
+    def _overlay(self, img, lo, hi, label, t, cmap, tick):
+        """Background outside the plot area; colour bar with ticks and values, the field's
+        label and the time in the header; the length scale bar in the footer."""
         W, H = self.size
         lay = self._layout()
-        s, pad = self.font_scale, lay["pad"]
+        fs, pad, line = self.font_size, lay["pad"], lay["line"]
         x0, y0, x1, y1 = lay["plot"]
         bg, fg = self.background, self.text_color
         # clear everything outside the plot rectangle (rows from top: H - y1 .. H - y0)
@@ -667,36 +647,64 @@ class Renderer:
         img[r_bot:] = bg
         img[:, :x0] = bg
         img[:, x1:] = bg
-        if self.colorbar:
+        self.scale_bar = None
+        time_w = 0
+        if self.hud and t is not None:
+            text = f"t = {t * 1e6:.1f} us"
+            _font.paint(img, _font.text_mask(text, fs), pad, x0, fg)
+            time_w = _font.text_width(text, fs) + 2 * pad
+        if self.colorbar and lay["bar"][3] < H and lay["bar"][1] < W:  # (a tiny image has no room)
             c0, c1, rt, rb = lay["bar"]
             h = rb - rt
-            ramp = colormap(np.linspace(hi, lo, h), lo, hi, self.cmap)  # top = max
+            ramp = colormap(np.linspace(hi, lo, h), lo, hi, cmap)  # top = max
             img[rt:rb, c0:c1] = ramp[:, None, :]
-            b = max(1, s // 2)  # frame
+            b = max(1, fs // 12)  # frame
             img[rt - b : rt, c0 - b : c1 + b] = fg
             img[rb : rb + b, c0 - b : c1 + b] = fg
             img[rt:rb, c0 - b : c0] = fg
             img[rt:rb, c1 : c1 + b] = fg
             tl = lay["tick_len"]
-            tx = c1 + b + tl + s
+            tx = c1 + b + tl + pad // 2
             for frac in (0.0, 0.5, 1.0):  # max, mid, min
                 row = int(round(rt + frac * (h - 1)))
                 img[max(row - b // 2, 0) : row - b // 2 + b, c1 + b : c1 + b + tl] = fg
-                v = hi + frac * (lo - hi)
-                txt = format_tick(v)[: self._tick_chars]
-                _blit(img, text_bitmap(txt, s), row - (7 * s) // 2, tx, fg)
-            # label (with units) in the header, right-aligned; shrunk, then cut, to leave room
-            # for the time text on the left
-            room = W - 2 * pad - (len("t = 9999.9 us") * _ADVANCE * s + 2 * pad if self.hud else 0)
-            for ls in range(s, 0, -1):
-                mask = text_bitmap(label, ls)
-                if mask.shape[1] <= room or ls == 1:
-                    break
-            if mask.shape[1] > max(room, 0):
-                mask = mask[:, : max(room, 0)]
-            _blit(img, mask, pad + (_GLYPH_H * (s - ls)) // 2, W - pad - mask.shape[1], fg)
-        if self.hud and t is not None:
-            _blit(img, text_bitmap(f"t = {t * 1e6:.1f} us", s), pad, x0, fg)
+                _font.paint(img, _font.text_mask(tick(hi + frac * (lo - hi)), fs), row - line // 2, tx, fg)
+            # the label, right-aligned in the header; smaller, then cut, to leave room for the time
+            room = max(W - 2 * pad - time_w, 0)
+            size = fs
+            while size > 8 and _font.text_width(label, size) > room:
+                size -= 1
+            mask = _font.text_mask(label, size)[:, :room]
+            _font.paint(img, mask, pad + (line - mask.shape[0]) // 2, W - pad - mask.shape[1], fg)
+        if self.hud and self.view is not None:
+            self._draw_scale_bar(img, lay)
+
+    def _draw_scale_bar(self, img, lay):
+        """A bar ``round(L * scale)`` px long (L from :func:`scale_bar_length` of the view's
+        width, stepped down 1-2-5 until it fits) and its length in mm, in the footer under the
+        left edge of the view."""
+        H = self.size[1]
+        fs, pad, line = self.font_size, lay["pad"], lay["line"]
+        x0, _, x1, _ = lay["plot"]
+        view, fg = self.view, self.text_color
+        length = scale_bar_length(view.bounds[1] - view.bounds[0])
+        x0 = int(np.clip(round(view.ox), x0, x1))  # under the left edge of the view
+        room = x1 - x0 - pad - _font.text_width(format_length_mm(length), fs)
+        while length * view.scale > room and length > 1e-9:
+            length = _rounder_below(length)
+        n = int(round(length * view.scale))
+        if n < 1 or n > room:
+            return
+        thick = max(2, fs // 6)
+        mid = H - lay["footer"] // 2  # the footer's middle row
+        top = mid - thick // 2
+        img[top : top + thick, x0 : x0 + n] = fg
+        cap = max(thick, line // 3)  # end marks, inside the bar's length, rising above it
+        img[top + thick - cap : top + thick, x0 : x0 + thick] = fg
+        img[top + thick - cap : top + thick, x0 + n - thick : x0 + n] = fg
+        text = format_length_mm(length)
+        _font.paint(img, _font.text_mask(text, fs), mid - line // 2, x0 + n + pad, fg)
+        self.scale_bar = (length, text, (top, top + thick, x0, x0 + n))
 
     # ---------------------------------------------------------------- output
 

@@ -341,7 +341,7 @@ class Viewer:
         """``(pos, colours)``: (n, 2) f32 window coordinates in [0, 1] (y up; non-finite
         positions moved off screen) and (n, 3) f32 colours in [0, 1]."""
         from .frames import field_of
-        from .render import Renderer, colormap
+        from .render import Renderer, cmap_for, colormap
 
         s = self.solver
         u = s.displacements().astype(np.float64)
@@ -355,7 +355,7 @@ class Viewer:
             state["v"] = s.velocities()
         vals, lo, hi = Renderer.field_values(_FieldScale(), field_of(state, f), f)
         self._limits = (lo, hi)
-        col = colormap(vals, lo, hi).astype(np.float32) / 255.0
+        col = colormap(vals, lo, hi, cmap_for(f)).astype(np.float32) / 255.0
         p = self.spec.x + self.magnification * u
         W, H = self.size
         pos = np.empty((p.shape[0], 2), dtype=np.float32)

@@ -1,17 +1,20 @@
-"""Rendering: colour map, raster and GGUI back ends, no holes, magnification, GIF/MP4 output."""
+"""Rendering: colour maps, raster and GGUI back ends, no holes, magnification, the overlay
+(labels with units, colour-bar values, the length scale bar), GIF/MP4 output."""
 
 import numpy as np
 import pytest
-from helpers import ci_strict, require
+from helpers import ci_strict, require, require_module
 
+from cbpd_taichi import font as F
 from cbpd_taichi import render as R
+from cbpd_taichi.analysis import default_damage_threshold
 
 DX = 1e-3
 NX, NY = 40, 20
 CRACK_J, CRACK_LEN = 14, 20  # damage 1 on row j = 14 for i < 20 (upper half, from the left edge)
 
-RED = R.colormap(np.array([1.0]), 0.0, 1.0)[0]
-BLUE = R.colormap(np.array([0.0]), 0.0, 1.0)[0]
+RED = R.colormap(np.array([1.0]), 0.0, 1.0)[0]  # damage 1 (the damage map's yellow end)
+BLUE = R.colormap(np.array([0.0]), 0.0, 1.0)[0]  # damage 0 (its dark blue end)
 WHITE = np.array([255, 255, 255], dtype=np.uint8)
 
 
@@ -61,7 +64,7 @@ def raster_crack(specimen):
 
 def test_colormap_ramp_and_clipping():
     v = np.linspace(0.0, 1.0, 101)
-    c = R.colormap(v, 0.0, 1.0)
+    c = R.colormap(v, 0.0, 1.0, "rainbow")
     assert c.shape == (101, 3) and c.dtype == np.uint8
     b, r = c[0].astype(int), c[-1].astype(int)
     assert b[2] >= 200 and b[0] <= 40 and b[1] <= 40  # 0 -> blue
@@ -69,22 +72,81 @@ def test_colormap_ramp_and_clipping():
     ci = c.astype(int)
     assert np.all(np.diff(ci[:, 0]) >= 0)  # red never decreases
     assert np.all(np.diff(ci[:, 2]) <= 0)  # blue never increases
-    mid = R.colormap(np.array([1 / 3, 2 / 3]), 0.0, 1.0).astype(int)  # through cyan and yellow
+    mid = R.colormap(np.array([1 / 3, 2 / 3]), 0.0, 1.0, "rainbow").astype(int)  # through cyan and yellow
     assert mid[0][1] >= 200 and mid[0][2] >= 200 and mid[0][0] <= 40
     assert mid[1][0] >= 200 and mid[1][1] >= 200 and mid[1][2] <= 40
     hue = np.degrees(np.arctan2(np.sqrt(3) * (ci[:, 1] - ci[:, 2]), 2 * ci[:, 0] - ci[:, 1] - ci[:, 2])) % 360
     assert np.all(np.diff(hue) <= 1e-9)  # hue runs monotonically from blue (240) to red (0)
     assert len(np.unique(c, axis=0)) > 50  # a real ramp, not a few steps
-    # clipping, scaling, degenerate limits, NaN
-    np.testing.assert_array_equal(R.colormap(np.array([-5.0, 7.0]), 0.0, 1.0), c[[0, -1]])
-    np.testing.assert_array_equal(
-        R.colormap(np.array([2.0, 5.0, 10.0]), 0.0, 10.0), R.colormap(np.array([0.2, 0.5, 1.0]), 0.0, 1.0)
-    )
-    np.testing.assert_array_equal(R.colormap(np.array([3.0]), 3.0, 3.0)[0], c[0])
-    assert tuple(R.colormap(np.array([np.nan]), 0.0, 1.0)[0]) == R.NAN_COLOR
-    np.testing.assert_array_equal(R.colormap(v, 0.0, 1.0), c)  # deterministic
+    # clipping, scaling, degenerate limits, NaN, on every map
+    for name in ("rainbow", "viridis", "damage", "gray"):
+        c = R.colormap(v, 0.0, 1.0, name)
+        np.testing.assert_array_equal(R.colormap(np.array([-5.0, 7.0]), 0.0, 1.0, name), c[[0, -1]])
+        np.testing.assert_array_equal(
+            R.colormap(np.array([2.0, 5.0, 10.0]), 0.0, 10.0, name),
+            R.colormap(np.array([0.2, 0.5, 1.0]), 0.0, 1.0, name),
+        )
+        np.testing.assert_array_equal(R.colormap(np.array([3.0]), 3.0, 3.0, name)[0], c[0])
+        assert tuple(R.colormap(np.array([np.nan]), 0.0, 1.0, name)[0]) == R.NAN_COLOR
+        np.testing.assert_array_equal(R.colormap(v, 0.0, 1.0, name), c)  # deterministic
     with pytest.raises(ValueError):
         R.colormap(v, 0.0, 1.0, name="nope")
+
+
+def lightness(rgb):
+    """CIE 1976 L* of sRGB colours (0..255; IEC 61966-2-1 decoding, D65 white, Y from the
+    Rec. 709 primaries): 0 black, 100 white."""
+    c = np.asarray(rgb, dtype=float) / 255.0
+    lin = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    Y = lin @ np.array([0.2126, 0.7152, 0.0722])
+    return np.where(Y > (6 / 29) ** 3, 116.0 * np.cbrt(Y) - 16.0, Y * (29 / 3) ** 3)
+
+
+def test_lightness_formula():
+    np.testing.assert_allclose(lightness([[0, 0, 0], [255, 255, 255], [119, 119, 119]]), [0, 100, 50.0], atol=0.1)
+    assert lightness([0, 0, 255]) == pytest.approx(32.3, abs=0.1)  # the sRGB blue's published L*
+
+
+@pytest.mark.parametrize("name", ["viridis", "damage", "rainbow"])
+def test_colormap_lightness_monotonic(name):
+    """The continuous fields' map and the damage map get lighter monotonically (step by
+    step on a coarse grid; on a fine one up to 8-bit rounding); the old rainbow does not."""
+    coarse = lightness(R.colormap(np.linspace(0, 1, 65), 0.0, 1.0, name))
+    fine = lightness(R.colormap(np.linspace(0, 1, 2001), 0.0, 1.0, name))
+    monotonic = bool(np.all(np.diff(coarse) > 0) and np.diff(fine).min() > -0.15)
+    assert monotonic == (name != "rainbow"), np.round(coarse, 1)
+    if name != "rainbow":
+        assert coarse[-1] - coarse[0] > 75  # and it spans most of the lightness range
+
+
+def test_damage_map_separates_cracked_from_intact():
+    """At the crack threshold of any default run (analysis.default_damage_threshold: square
+    and hex lattices, m = 1.5 to 5) a particle is at least 30 L* lighter than an intact one,
+    fully broken at least 75; viridis (linear, the continuous fields' map) gives 17 at 0.2."""
+    thresholds = [default_damage_threshold(lat, 1e-3, m * 1e-3) for lat in ("square", "hex") for m in (1.5, 3, 5)]
+    assert 0.19 < min(thresholds) and max(thresholds) < 0.4
+    L0 = lightness(R.colormap(np.array([0.0]), 0.0, 1.0, R.cmap_for("damage")))[0]
+    Lt = lightness(R.colormap(np.array(thresholds), 0.0, 1.0, R.cmap_for("damage")))
+    assert np.all(Lt - L0 >= 30), Lt - L0
+    assert lightness(R.colormap(np.array([1.0]), 0.0, 1.0, "damage"))[0] - L0 >= 75
+    assert (
+        lightness(R.colormap(np.array([min(thresholds)]), 0.0, 1.0, "viridis"))[0]
+        - lightness(R.colormap(np.array([0.0]), 0.0, 1.0, "viridis"))[0]
+        < 30
+    )
+    assert R.cmap_for("damage") == "damage"
+    assert all(R.cmap_for(f) == "viridis" for f in R.FIELDS if f != "damage")
+
+
+def test_colormaps_match_matplotlib():
+    """The tabulated control points reproduce matplotlib's viridis, and the damage map is
+    matplotlib's plasma at sqrt(d), within 3/255 per channel."""
+    mpl = require_module("matplotlib")
+    s = np.linspace(0.0, 1.0, 1001)
+    want = np.rint(mpl.colormaps["viridis"](s)[:, :3] * 255)
+    assert np.abs(R.colormap(s, 0.0, 1.0, "viridis").astype(int) - want).max() <= 3
+    want = np.rint(mpl.colormaps["plasma"](np.sqrt(s))[:, :3] * 255)
+    assert np.abs(R.colormap(s, 0.0, 1.0, "damage").astype(int) - want).max() <= 3
 
 
 def test_field_values_limits_and_log_energy():
@@ -281,6 +343,140 @@ def test_auto_backend_reports_choice():
         assert r.backend == "ggui" and r.reason.startswith("GGUI back end (auto)"), r.reason
     with pytest.raises(ValueError):
         R.Renderer(backend="opengl")
+
+
+# ----------------------------------------------------------------------------- overlay (both back ends)
+
+
+def make_renderer(backend, **kw):
+    try:
+        return R.Renderer(backend=backend, **kw)
+    except RuntimeError as exc:
+        require(False, f"GGUI offscreen window ({exc})", "apt-get install mesa-vulkan-drivers libvulkan1")
+
+
+def ink(img, bg=WHITE):
+    return np.any(img != bg, axis=2)
+
+
+def find_text(img, text, size, bg=WHITE):
+    """(row, col) of the top-left corners where the ink of ``img`` is exactly that of ``text``
+    drawn at font size ``size`` (the pixels its coverage changes from the background)."""
+    from scipy.signal import correlate
+
+    want = F.text_mask(text, size) * 255.0 >= 0.5
+    assert want.any()
+    got = ink(img, bg).astype(float)
+    on = np.rint(correlate(got, want.astype(float), mode="valid", method="fft"))
+    off = np.rint(correlate(got, (~want).astype(float), mode="valid", method="fft"))
+    return [tuple(p) for p in np.argwhere((on == want.sum()) & (off == 0))]
+
+
+def longest_run(mask_row):
+    """(length, last column) of the longest run of True in a row."""
+    best, end, run = 0, -1, 0
+    for k, v in enumerate(mask_row):
+        run = run + 1 if v else 0
+        if run > best:
+            best, end = run, k
+    return best, end
+
+
+LABELS = [
+    ("damage", "damage [-]"),
+    ("displacement", "|u| [m]"),
+    ("ux", "u_x [m]"),
+    ("velocity", "|v| [m/s]"),
+    ("energy", "W [J/m^3], log scale"),
+]
+
+
+@pytest.mark.parametrize("backend", ["raster", "ggui"])
+def test_overlay_text(backend, specimen):
+    """The field's name with its SI units, the time and the colour-bar values are drawn
+    (found pixel for pixel in the font), and the label's pixels change when it does."""
+    X, d = specimen
+    r = make_renderer(backend, size=(800, 400))
+    assert r.backend == backend
+    for field, label in LABELS:
+        assert R.field_label(field) == label
+        W = 10.0 ** np.linspace(-3.0, 2.0, len(X))  # strain-energy density [J/m^3]
+        vals = {"damage": d, "energy": W}.get(field, X[:, 0] * 1e-3)
+        img = r.frame(X, vals, field=field, dx=DX, t=340e-6)
+        x0, y0, x1, y1 = r.view.plot
+        head = 400 - y1
+        hits = find_text(img, label, r.font_size)
+        assert len(hits) == 1 and hits[0][0] < head and hits[0][1] > 400, (field, hits)
+        row, col = hits[0]
+        blank = r.frame(X, vals, field=field, dx=DX, t=340e-6, label="")
+        h, w = F.text_mask(label, r.font_size).shape
+        changed = np.argwhere(np.any(blank != img, axis=2))
+        assert changed.size and (changed.min(axis=0) >= (row, col)).all()
+        assert (changed.max(axis=0) < (row + h, col + w)).all()  # only where the label is
+        assert not ink(blank[row : row + h, col : col + w]).any()
+        if field == "damage":
+            ticks = ["1", "0.5", "0"]
+        elif field == "energy":  # W itself: max 100, floor 100 x 10^-6, geometric middle 0.1
+            ticks = ["100", "0.1", "1e-4"]
+        else:
+            ticks = [R.format_tick(0.039e-3), R.format_tick(0.0195e-3), "0"]  # |u| from 0; u_x its range
+        if field == "ux":
+            ticks[-1] = "0"
+        tops = []
+        for t in ticks:
+            found = find_text(img[:, x1:], t, r.font_size)
+            assert found, (field, t)
+            tops.append(min(p[0] for p in found))
+        assert tops == sorted(tops)  # max at the top
+    assert find_text(img[:head, :400], "t = 340.0 us", r.font_size)
+
+
+@pytest.mark.parametrize("backend", ["raster", "ggui"])
+@pytest.mark.parametrize(("zoom", "mm"), [(1.0, 10), (5.0, 50), (0.1, 1)])
+def test_scale_bar(backend, zoom, mm):
+    """The bar is a round length (1-2-5 x 10^k mm) near a fifth of the view's width, its
+    pixels are that length times the frame's pixels per metre (within one), and its label
+    in mm is drawn beside it."""
+    X = square_lattice() * zoom
+    dx = DX * zoom
+    r = make_renderer(backend, size=(800, 400))
+    img = r.frame(X, np.zeros(len(X)), field="damage", dx=dx, t=1e-5)
+    v = r.view
+    width = (v.bounds[1] - v.bounds[0]) * v.scale  # the view's drawn width [px]
+    length, text, _ = r.scale_bar
+    assert length == pytest.approx(mm * 1e-3, rel=1e-12) and text == f"{mm} mm"
+    x0, y0, x1, y1 = v.plot
+    foot = img[400 - y0 :]
+    black = np.all(foot == r.text_color, axis=2)
+    run, bar_end = max(longest_run(row) for row in black)
+    assert abs(run - length * v.scale) <= 1, (run, length * v.scale)
+    assert 0.12 < run / width < 0.32
+    hits = find_text(foot, text, r.font_size)
+    assert len(hits) == 1
+    assert 0 < hits[0][1] - bar_end <= r.font_size  # just right of the bar
+    bare = make_renderer(backend, size=(800, 400), hud=False)
+    bare.frame(X, np.zeros(len(X)), field="damage", dx=dx)
+    assert bare.scale_bar is None
+
+
+def test_scale_bar_length_rule():
+    # a fifth of the width, to the 1-2-5 x 10^k mm nearest on a log scale (14 mm: 10 is nearer than 20)
+    widths = (0.043, 0.215, 0.0043, 1.0, 0.07, 0.08, 3e-4)
+    assert [R.scale_bar_length(w) for w in widths] == pytest.approx([0.01, 0.05, 0.001, 0.2, 0.01, 0.02, 5e-5])
+    assert [R.format_length_mm(v) for v in (0.01, 0.0005, 2.0)] == ["10 mm", "0.5 mm", "2000 mm"]
+    assert R.format_length_mm(5e-5) == "0.05 mm"
+    with pytest.raises(ValueError):
+        R.scale_bar_length(0.0)
+
+
+def test_font_masks():
+    """Text masks are one line high, as wide as the text; the bitmap fallback draws too."""
+    for bitmap in (False, True):
+        a, b = F.text_mask("10 mm", 14, bitmap), F.text_mask("10 mm 20 mm", 14, bitmap)
+        assert a.shape[0] == b.shape[0] == F.line_height(14, bitmap)
+        assert 0 < a.shape[1] < b.shape[1] and a.max() == pytest.approx(1.0, abs=0.02)
+    if ci_strict():
+        assert F.has_freetype()  # Pillow's wheels have FreeType: the anti-aliased font is used
 
 
 # ----------------------------------------------------------------------------- files
