@@ -325,6 +325,7 @@ def test_ggui_matches_raster(specimen, raster_crack, ggui_renderer):
     x0, y0, x1, y1 = v.plot
     np.testing.assert_array_equal(img[:, x1:], ref[:, x1:])
     np.testing.assert_array_equal(img[: 400 - y1], ref[: 400 - y1])
+    np.testing.assert_array_equal(img[400 - y0 :], ref[400 - y0 :])  # the footer: scale bar and its label
     # the window is reused from frame to frame
     np.testing.assert_array_equal(g.frame(X, d, field="damage", dx=DX, t=340e-6), img)
 
