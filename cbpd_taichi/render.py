@@ -668,7 +668,9 @@ class Renderer:
             for frac in (0.0, 0.5, 1.0):  # max, mid, min
                 row = int(round(rt + frac * (h - 1)))
                 img[max(row - b // 2, 0) : row - b // 2 + b, c1 + b : c1 + b + tl] = fg
-                _font.paint(img, _font.text_mask(tick(hi + frac * (lo - hi)), fs), row - line // 2, tx, fg)
+                v = hi + frac * (lo - hi)
+                v = 0.0 if abs(v) < 1e-4 * (hi - lo) else v  # not 1.8e-11 for the middle of [-a, a + 4e-11]
+                _font.paint(img, _font.text_mask(tick(v), fs), row - line // 2, tx, fg)
             # the label, right-aligned in the header; smaller, then cut, to leave room for the time
             room = max(W - 2 * pad - time_w, 0)
             size = fs

@@ -430,6 +430,9 @@ def test_overlay_text(backend, specimen):
             tops.append(min(p[0] for p in found))
         assert tops == sorted(tops)  # max at the top
     assert find_text(img[:head, :400], "t = 340.0 us", r.font_size)
+    ux = (X[:, 0] - X[:, 0].mean()) * 1e-3  # [-1.95e-5, 1.95e-5] m, the top 4e-11 m further
+    sym = r.frame(X, np.where(ux == ux.max(), ux + 4e-11, ux), field="ux", dx=DX)
+    assert find_text(sym[:, r.view.plot[2] :], "0", r.font_size)  # its middle tick reads 0, not 2e-11
 
 
 @pytest.mark.parametrize("backend", ["raster", "ggui"])
