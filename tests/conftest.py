@@ -35,6 +35,7 @@ TIERS = {
         "test_cli.py",
         "test_cli_set.py",
         "test_energy_gate.py",
+        "test_plots.py",
         "test_report_readings.py",
         "test_robust.py",
         "test_sweep.py",
