@@ -222,7 +222,9 @@ def save_crack_record(run_dir, tracker, dx: float | None = None) -> Path:
 
 def read_crack_record(run_dir) -> dict | None:
     """``cracks.npz`` as ``{"t", "dx", "cracks": [{"length", "speed", "path", "g",
-    "origin"}], "other_damage", "outline"}`` (SI units), or None without it."""
+    "origin"}], "other_damage", "outline"}`` (SI units), or None without it, or when it is
+    stale: its times are not those of ``history.csv`` (an older run's record in a folder
+    reused with ``--force``)."""
     path = Path(run_dir) / CRACK_RECORD
     if not path.is_file():
         return None
@@ -232,6 +234,9 @@ def read_crack_record(run_dir) -> dict | None:
         n = int(a["n_cracks"])
         cracks = [{f: a[f"c{k}.{f}"] for f in ("length", "speed", "path", "g", "origin")} for k in range(n)]
     except (OSError, ValueError, KeyError):
+        return None
+    h = read_history(run_dir)
+    if h is not None and (len(h["t"]) != len(a["t"]) or not np.allclose(h["t"], a["t"], rtol=1e-12, atol=0)):
         return None
     return {
         "t": a["t"],
@@ -350,11 +355,14 @@ def energies_figure(runs: list) -> Figure:
                 ax.plot(t, s[c], label=ENERGY_LABELS[c])
             ax.plot(t, s["kinetic"] + s["strain"] + s["dissipated"], "k--", lw=1, label=ENERGY_LABELS["total"])
             ax.legend(fontsize=8)
-            ax2.plot(t, 100 * s["balance_error"], color="C3", label="balance error")
-            tol = sm.get("energy_tolerance")
-            if tol is not None:
-                ax2.axhline(100 * tol, color="0.4", ls=":", label=f"tolerance {100 * tol:g} %")
-            ax2.legend(fontsize=8)
+            if sm.get("solver") == "adr":
+                _note(ax2, "ADR: fictitious dynamics, no external work booked:\nno energy balance")
+            else:
+                ax2.plot(t, 100 * s["balance_error"], color="C3", label="balance error")
+                tol = sm.get("energy_tolerance")
+                if tol is not None:
+                    ax2.axhline(100 * tol, color="0.4", ls=":", label=f"tolerance {100 * tol:g} %")
+                ax2.legend(fontsize=8)
         ax.set_ylabel("energy [J]")
         ax.set_title(label)
         ax2.set_ylabel("balance error [%]")
@@ -372,6 +380,8 @@ def energies_figure(runs: list) -> Figure:
             continue
         t = s["t"] / tf
         for a, c in zip(axes, what, strict=False):
+            if c == "balance_error" and _sm.get("solver") == "adr":
+                continue  # ADR books no external work: no balance
             a.plot(t, 100 * s[c] if c == "balance_error" else s[c], color=f"C{k % 10}", label=label)
     for a, c in zip(axes, what, strict=False):
         a.set_title(ENERGY_LABELS.get(c, "energy balance error"), fontsize=10)
@@ -446,12 +456,18 @@ def crack_figure(runs: list) -> Figure:
     if not any_crack:
         _note(ax_l, "no crack")
         _note(ax_v, "no crack")
+        c_max = max((v for _, v, _ in c_rs), default=0.0)
+        if c_max > 0:
+            ax_v.set_ylim(0, 1.2 * c_max)
+    if t_max > 0:
+        ax_l.set_xlim(0, t_max / tf)
     for label, c_r, r in c_rs if len({round(v, 6) for _, v, _ in c_rs}) > 1 else c_rs[:1]:
         name = f"c_R = {c_r:.0f} m/s" + ("" if len(c_rs) == 1 or single else f" ({label})")
         ax_v.axhline(c_r, color="0.3" if single else f"C{r % 10}", ls=":", lw=1.2, label=name)
     ax_l.set_ylabel(f"crack length [{lu}]")
     ax_v.set_ylabel("crack speed [m/s]")
-    ax_v.set_xlabel(f"time t [{tu}]")
+    adr = any(sm.get("solver") == "adr" for *_, sm in runs)
+    ax_v.set_xlabel(f"time t [{tu}]" + (" (ADR: fictitious time)" if adr else ""))
     ax_l.tick_params(labelbottom=False)
     for a in (ax_l, ax_v):
         a.grid(alpha=0.3)
@@ -503,12 +519,10 @@ def crack_figure(runs: list) -> Figure:
             ax_p.plot(o[:, 0], o[:, 1], "k^", ms=6, label="crack origin")
     if not drawn_outline:
         _note(ax_p, "no outline (no cracks.npz, and config.yaml did not rebuild the specimen)")
-    elif not any_crack:
-        ax_p.text(0.5, 0.02, "no crack", transform=ax_p.transAxes, ha="center", va="bottom", color="0.35")
     ax_p.set_aspect("equal", adjustable="datalim")
     ax_p.set_xlabel(f"x [{lu}] (reference configuration)")
     ax_p.set_ylabel(f"y [{lu}]")
-    ax_p.set_title("crack path", fontsize=10)
+    ax_p.set_title("crack path" if any_crack else "crack path: no crack", fontsize=10)
     if ax_p.get_legend_handles_labels()[0]:
         ax_p.legend(fontsize=7, loc="best", markerscale=2)
     return fig

@@ -196,6 +196,14 @@ def test_second_crack_without_record_shows_its_final_length(two_cracks, tmp_path
     t, L = line(axis(fig, "length"), "crack 2 (final length only; no cracks.npz)")
     assert math.isclose(t[0] * 1e-6, s["t_end"]) and math.isclose(L[0] * 1e-3, s["cracks"][1]["length"])
 
+    # a record that is not this history's (an older run's, in a folder reused with --force) is not read
+    shutil.copy(two_cracks / plots.CRACK_RECORD, d / plots.CRACK_RECORD)
+    assert plots.read_crack_record(d) is not None
+    lines = (d / "history.csv").read_text().splitlines(keepends=True)
+    (d / "history.csv").write_text("".join(lines[:-1]))
+    assert plots.read_crack_record(d) is None
+    assert plots.crack_series(d)["source"] == "history.csv"
+
 
 def test_no_crack_and_no_history_are_noted(two_cracks, tmp_path):
     # a plate without a pre-crack, stopped before anything breaks: no crack is tracked
