@@ -415,7 +415,10 @@ def crack_figure(runs: list) -> Figure:
     gs = fig.add_gridspec(2, 2, width_ratios=[1, 1.15])
     ax_l = fig.add_subplot(gs[0, 0])
     ax_v = fig.add_subplot(gs[1, 0], sharex=ax_l)
-    ax_p = fig.add_subplot(gs[:, 1])
+    right = gs[:, 1].subgridspec(2, 1, height_ratios=[4, 1])
+    ax_p = fig.add_subplot(right[0])
+    ax_key = fig.add_subplot(right[1])  # the path panel's legend, below it
+    ax_key.axis("off")
     for a, name in ((ax_l, "length"), (ax_v, "speed"), (ax_p, "path")):
         a.set_label(name)
     single = len(runs) == 1
@@ -519,12 +522,13 @@ def crack_figure(runs: list) -> Figure:
             ax_p.plot(o[:, 0], o[:, 1], "k^", ms=6, label="crack origin")
     if not drawn_outline:
         _note(ax_p, "no outline (no cracks.npz, and config.yaml did not rebuild the specimen)")
-    ax_p.set_aspect("equal", adjustable="datalim")
+    ax_p.set_aspect("equal", adjustable="box")
     ax_p.set_xlabel(f"x [{lu}] (reference configuration)")
     ax_p.set_ylabel(f"y [{lu}]")
     ax_p.set_title("crack path" if any_crack else "crack path: no crack", fontsize=10)
-    if ax_p.get_legend_handles_labels()[0]:
-        ax_p.legend(fontsize=7, loc="best", markerscale=2)
+    handles, labels = ax_p.get_legend_handles_labels()
+    if handles:
+        ax_key.legend(handles, labels, fontsize=8, loc="upper center", ncol=2, markerscale=2, frameon=False)
     return fig
 
 
