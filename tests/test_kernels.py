@@ -141,7 +141,7 @@ def test_branch_free_atan2_matches_the_library():
     every quadrant, for the small rotations of intact bonds and at the special points."""
     import taichi as ti
 
-    from cbpd_taichi.solver import _angle
+    from cbpd_taichi.models.bonds import angle as _angle
 
     rng = np.random.default_rng(1)
     ang = np.concatenate(

@@ -1,0 +1,129 @@
+"""The paper's Algorithm 1: the conjugated-bond model as a double loop over the bond pairs
+of each family with an arccos per pair (O(family^2)), the reference the O(N) model of
+``cbpd_taichi.models.cbpd`` is tested against (rotation form only).
+
+Energy per particle i, with dtheta_jik the change of the angle between bonds ij and ik::
+
+    W_i = 1/4 sum_j c_n |xi_ij| s_ij^2 w_ij + 1/4 k_t sum_j sum_k w_ij w_ik dtheta_jik^2
+
+which equals the O(N) form 1/2 k_t (S0 S2 - S1^2) (physics notes sec. 3).
+"""
+
+import taichi as ti
+
+from . import bonds
+
+
+@ti.data_oriented
+class Algorithm1(bonds.BondModel):
+    """Algorithm 1 of the paper. A step keeps three kernels (kick and drift, the pair loop,
+    forces and kick); bonds that exceed the failure energy break for the next step.
+
+    Fields: ``g_alg``, ``q_alg`` (n_bonds,): per bond b = i->j, g_b = sum_k w_ik
+    (dphi_ij - dphi_ik) [m^3 rad] and q_b = sum_k w_ik dtheta_jik^2 [m^3 rad^2]."""
+
+    name = "algorithm1"
+    has_pair = True
+    fused = False
+    state_fields = ("g_alg", "q_alg")
+
+    def __init__(self, sv):
+        if sv.stretch_pair:
+            raise ValueError(
+                "the Algorithm-1 reference kernel has the rotation form of the bond-pair term only; "
+                "this material uses the stretch form (k_t < 0). Fix: material.pair_term: rotation."
+            )
+        super().__init__(sv)
+        nb = max(sv.n_bonds, 1)
+        self.g_alg = ti.field(self.real, nb)
+        self.q_alg = ti.field(self.real, nb)
+
+    def first_pass(self, fail: bool, dt: float, src):
+        self._pairs()
+
+    @ti.kernel
+    def _pairs(self):
+        """Reference: the paper's Algorithm 1, a double loop over bond pairs with an
+        arccos per pair (O(family^2)). As printed it sums *unsigned* angle changes
+        theta_jik - theta0_jik, which is not the gradient of its own energy; here
+        each pair's term gets its sign from the geometry (the sign of the deformed
+        cross product y_ij x y_ik), which makes it equal to dphi_ik - dphi_ij.
+        Stores g_b = sum_k w_ik (dphi_ij - dphi_ik) and q_b = sum_k w_ik (dtheta)^2."""
+        for i in range(self.n):
+            xi_i = self.X[i]
+            ui = self.u[i]
+            for b in range(self.row_ptr[i], self.row_ptr[i + 1]):
+                g = ti.cast(0.0, self.real)
+                q = ti.cast(0.0, self.real)
+                if self.state[b]:
+                    j = self.col[b]
+                    xj = self.X[j] - xi_i
+                    yj = xj + self.u[j] - ui
+                    for c in range(self.row_ptr[i], self.row_ptr[i + 1]):
+                        if c != b and self.state[c]:
+                            k = self.col[c]
+                            xk = self.X[k] - xi_i
+                            yk = xk + self.u[k] - ui
+                            c0 = ti.math.clamp(xj.dot(xk) / (xj.norm() * xk.norm()), -1.0, 1.0)
+                            c1 = ti.math.clamp(yj.dot(yk) / (yj.norm() * yk.norm()), -1.0, 1.0)
+                            dth = ti.acos(c1) - ti.acos(c0)
+                            sgn = ti.math.sign(bonds.cross(yj, yk))
+                            g -= bonds.weight(self, c) * sgn * dth
+                            q += bonds.weight(self, c) * dth * dth
+                self.g_alg[b] = g
+                self.q_alg[b] = q
+
+    @ti.func
+    def bond_terms(self, p, b, j, xi, eta, y):
+        """(g_pj, g_jp, Q_p, Q_j) of bond b = p->j from the pair loop."""
+        g_pj = ti.cast(0.0, self.real)
+        g_jp = ti.cast(0.0, self.real)
+        q_p = ti.cast(0.0, self.real)
+        q_j = ti.cast(0.0, self.real)
+        rb = self.rev[b]
+        g_pj, g_jp = self.g_alg[b], self.g_alg[rb]
+        q_p, q_j = self.q_alg[b], self.q_alg[rb]
+        return g_pj, g_jp, q_p, q_j
+
+    @ti.func
+    def internal(self, p, fail: ti.template(), src: ti.template(), dt, vh: ti.template()):
+        """Force density on p [N/m^3] of the current displacement ``u`` (this model's step is
+        not fused, so ``src`` is ``u``); with ``fail`` bonds over the failure energy break for
+        the next step (nothing is booked as dissipated: the reference kernel is for forces)."""
+        f = ti.Vector([0.0, 0.0], self.real)
+        e_diss = ti.cast(0.0, self.real)
+        kt = self.k_t
+        cn = self.c_n
+        up = self.u[p]
+        for b in range(self.row_ptr[p], self.row_ptr[p + 1]):
+            if self.state[b]:
+                j, xi, eta, y = bonds.bond(self, b, self.u, up)
+                il = self.ilen[b]
+                s, sl = bonds.stretch(xi, eta, y, il)
+                w = bonds.weight(self, b)
+                fb = (cn * sl) * y
+                g_pj, g_jp, q_p, q_j = self.bond_terms(p, b, j, xi, eta, y)
+                fb += kt * (g_pj + g_jp) / y.dot(y) * ti.Vector([-y[1], y[0]])
+                if ti.static(fail):
+                    e_bond = 0.5 * cn * s * s / il + self.pair_fail * kt * (q_p + q_j)
+                    if e_bond > self.w_c and self.state[b] == 1:
+                        self.state[b] = ti.u8(0)
+                f += w * fb
+        return f, e_diss
+
+    @ti.func
+    def strain_density(self, p):
+        """Strain-energy density of p [J/m^3]: the stretch part plus 1/4 k_t sum_j w_ij q_ij."""
+        e = ti.cast(0.0, self.real)
+        s2 = ti.cast(0.0, self.real)
+        up = self.u[p]
+        for b in range(self.row_ptr[p], self.row_ptr[p + 1]):  # one loop, as the stretch part's
+            xi = self.xi[b]
+            eta = self.u[self.col[b]] - up
+            il = self.ilen[b]
+            s, _ = bonds.stretch(xi, eta, xi + eta, il)
+            w = bonds.weight(self, b)
+            e += ti.select(self.state[b] != 0, 0.25 * self.c_n * s * s * w / il, 0.0)
+            s2 += ti.select(self.state[b] != 0, w * self.q_alg[b], 0.0)
+        e += 0.25 * self.k_t * s2
+        return e
