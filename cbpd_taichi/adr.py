@@ -21,15 +21,14 @@ from .models import bonds
 
 
 @ti.data_oriented
-class ADR:
+class ADR(bonds.SolverPart):
     """ADR on a :class:`~cbpd_taichi.solver.Solver` (its fields, model and loads)."""
 
     def __init__(self, sv):
+        super().__init__(sv)
         self.sv = sv
         self.model = sv.m
         self.loads = sv.loads
-        for k in ("n", "real", "c_n", "k_t", "stretch_pair", "X", "u", "v", "row_ptr", "col", "wgt", "A"):
-            setattr(self, k, getattr(sv, k))
         n, r = sv.n, sv.real
         self.lam = ti.field(r, n)  # fictitious density per unit volume / dt^2
         self.fcur = ti.Vector.field(2, r, n)

@@ -13,32 +13,10 @@ from .models import bonds
 
 
 @ti.data_oriented
-class Observables:
+class Observables(bonds.SolverPart):
     def __init__(self, sv):
+        super().__init__(sv)
         self.model = sv.m
-        for k in (
-            "n",
-            "real",
-            "rho",
-            "c_n",
-            "k_t",
-            "w_c",
-            "pair_fail",
-            "u",
-            "v",
-            "vol",
-            "row_ptr",
-            "col",
-            "wgt",
-            "xi",
-            "ilen",
-            "state",
-            "W",
-            "work",
-            "diss",
-            "damage_f",
-        ):
-            setattr(self, k, getattr(sv, k))
 
     @ti.kernel
     def strain_energy(self):

@@ -126,37 +126,58 @@ def weight(sv: ti.template(), b):
     return ti.cast(sv.wgt[b], sv.real)
 
 
-# the solver's attributes a model reads (aliases of the same Taichi fields and constants)
-SHARED = (
-    "n",
-    "real",
-    "c_n",
-    "k_t",
-    "inv_delta",
-    "pair_fail",
-    "w_c",
-    "tension_only",
-    "stretch_pair",
-    "rho",
-    "X",
-    "u",
-    "v",
-    "vol",
-    "row_ptr",
-    "col",
-    "wgt",
-    "xi",
-    "ilen",
-    "rev",
-    "state",
-    "A",
-    "Sp",
-    "diss",
+# the solver's attributes a model reads: its fields and constants, under the same names
+SHARED = frozenset(
+    (
+        "n",
+        "n_bonds",
+        "real",
+        "c_n",
+        "k_t",
+        "inv_delta",
+        "pair_fail",
+        "w_c",
+        "tension_only",
+        "stretch_pair",
+        "rho",
+        "X",
+        "u",
+        "v",
+        "vol",
+        "row_ptr",
+        "col",
+        "wgt",
+        "xi",
+        "ilen",
+        "rev",
+        "state",
+        "A",
+        "Sp",
+        "W",
+        "work",
+        "diss",
+        "damage_f",
+    )
 )
 
 
+class SolverPart:
+    """A part of the solver (model, ADR, observables) that reads the solver's fields and
+    constants (``SHARED``) as its own attributes. They are looked up on the solver when a
+    kernel is compiled, so a constant changed on the solver before (as tests do with
+    ``w_c``) is the one the part's kernels use."""
+
+    def __init__(self, sv):
+        self._sv = sv
+
+    def __getattr__(self, k):
+        if k in SHARED and "_sv" in self.__dict__:
+            return getattr(self.__dict__["_sv"], k)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {k!r}")
+
+
 @ti.data_oriented
-class BondModel:
+class BondModel(SolverPart):
     """What a model gives the solver (``cbpd_taichi.models``; one subclass per file).
 
     Class attributes: ``name`` (the scene's ``material.model``), ``has_pair`` (a bond-pair
@@ -190,10 +211,6 @@ class BondModel:
     state_fields: tuple = ()
     # why the model cannot run in f64 on a SPIR-V back end (None: it can)
     spirv_f64_problem: str | None = None
-
-    def __init__(self, sv):
-        for k in SHARED:
-            setattr(self, k, getattr(sv, k))
 
     def first_pass(self, fail: bool, dt: float, src):
         """Kernels a step runs before its force kernel (none)."""
