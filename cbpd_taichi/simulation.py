@@ -22,11 +22,22 @@ class TimeStepError(SceneError):
     pass
 
 
+ADR_STEPS = 1000  # time.adr_steps: fictitious steps of an ADR scene from t = 0 to t_end
+
+
+def is_adr(scene: dict | None) -> bool:
+    """Whether the scene is quasi-static (``time.solver: adr``, adaptive dynamic relaxation)."""
+    return bool(scene) and (scene.get("time") or {}).get("solver") == "adr"
+
+
 def choose_dt(spec: Specimen, time_spec: dict | None) -> tuple[float, float]:
     """(dt, dt_stable) [s]: the given ``time.dt`` checked against the stable step
-    (paper Eq. 47 with the bond-pair term), or ``time.safety`` x the stable step."""
+    (paper Eq. 47 with the bond-pair term), or ``time.safety`` x the stable step. For an
+    ADR scene (``time.solver: adr``) dt is the fictitious step t_end / ``time.adr_steps``."""
     time_spec = time_spec or {}
     dt_stable = spec.material.stable_dt()
+    if time_spec.get("solver") == "adr":
+        return float(time_spec["t_end"]) / int(time_spec.get("adr_steps", ADR_STEPS)), dt_stable
     if time_spec.get("dt") is not None:
         dt = float(time_spec["dt"])
         if not (dt > 0 and math.isfinite(dt)):
@@ -64,6 +75,7 @@ class Simulation:
         self.scene = scene or {}
         self.dt_stable = dt_stable
         self.solver = Solver(spec, dt, model=model)
+        self.adr = is_adr(self.scene)  # step with adaptive dynamic relaxation
 
     @classmethod
     def from_scene(cls, scene: dict, *, model: str | None = None) -> Simulation:
@@ -82,12 +94,20 @@ class Simulation:
         return self.solver.dt
 
     def step(self, n: int = 1):
-        self.solver.step(n)
+        """``n`` steps: velocity Verlet, or ADR's fictitious steps for an ADR scene."""
+        if self.adr:
+            self.solver.adr_step(n)
+        else:
+            self.solver.step(n)
 
     def run(self, t_end: float):
-        """Step until the simulated time reaches ``t_end`` [s]."""
+        """Step until the simulated (for ADR: fictitious) time reaches ``t_end`` [s]."""
         n = max(0, int(math.ceil((t_end - self.t) / self.dt - 1e-9)))
-        self.solver.step(n)
+        self.step(n)
+
+    def residual(self) -> dict:
+        """Force residual of the current state (ADR's convergence measure)."""
+        return self.solver.residual()
 
     def positions(self):
         """Current positions x = X + u [m], shape (n, 2)."""

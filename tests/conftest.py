@@ -26,6 +26,7 @@ TIERS = {
         "test_kernels.py",
         "test_loads.py",
         "test_material.py",
+        "test_models.py",
         "test_pair_form.py",
         "test_precision.py",
         "test_waves.py",
