@@ -6,6 +6,8 @@ import argparse
 import json
 import sys
 
+from .errors import InputError, report_input_error
+
 
 def _calibrate(args) -> int:
     from .material import Material, MaterialError
@@ -152,17 +154,6 @@ def _load_scene(args):
     return path, schema.validate(raw, f"{path}" + (" (with --set overrides)" if sets else ""))
 
 
-def report_input_error(e, path) -> int:
-    """Print a bad-input error (file, key, fix) on stderr; the exit status 2."""
-    from .schema import SceneFileError
-
-    if isinstance(e, SceneFileError) or not hasattr(e, "key"):
-        print(f"error: {e}", file=sys.stderr)
-    else:
-        print(f"error: {path}: {e.key or '(scene)'}: {e}", file=sys.stderr)
-    return 2
-
-
 def _remove_if_empty(d):
     try:
         d.rmdir()
@@ -172,16 +163,13 @@ def _remove_if_empty(d):
 
 def _scene(args) -> int:
     from . import init, run
-    from .material import MaterialError
-    from .model import SceneError
-    from .schema import SceneFileError
 
     path = args.scene
     try:
         path, scene = _load_scene(args)
         spec, dt, dt_stable = run.prepare(scene)
         run_dir = run.make_run_dir(args.out, scene["name"], args.force)
-    except (SceneFileError, run.RunError, SceneError, MaterialError) as e:
+    except InputError as e:
         return report_input_error(e, path)
     try:
         init(args.arch, args.precision)
@@ -254,8 +242,6 @@ def _resume(args) -> int:
 
     from . import checkpoint as ckpt
     from . import init, run, schema
-    from .material import MaterialError
-    from .model import SceneError
 
     run_dir = Path(args.run_dir)
     cfg = run_dir / "config.yaml"
@@ -297,12 +283,11 @@ def _resume(args) -> int:
                 f"from the dt = {dt!r} s of {cfg}; refusing to load it."
             )
         run.check_history(run_dir / "history.csv", int(meta["history_bytes"]), int(meta["rows_written"]))
-    except (ckpt.CheckpointError, schema.SceneFileError, run.RunError) as e:
+    except ckpt.CheckpointError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    except (SceneError, MaterialError) as e:
-        print(f"error: {cfg}: {getattr(e, 'key', None) or '(scene)'}: {e}", file=sys.stderr)
-        return 2
+    except InputError as e:
+        return report_input_error(e, cfg)
     arch = args.arch or meta["arch"]
     precision = meta["precision"]
     every = meta.get("checkpoint_every")
@@ -599,11 +584,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from .schema import SceneFileError
-
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except SceneFileError as e:
+    except InputError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

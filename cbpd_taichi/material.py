@@ -32,6 +32,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from . import lattice as lat
+from .errors import InputError
 
 PLANES = ("strain", "stress")
 MODELS = ("cbpd", "bond_based")
@@ -41,12 +42,8 @@ PAIR_FORMS = ("rotation", "stretch")
 BOND_ENERGIES = ("released", "eq39")  # material.bond_energy of the failure test
 
 
-class MaterialError(ValueError):
+class MaterialError(InputError):
     """Raised for material constants the model cannot take; the message gives the fix."""
-
-    def __init__(self, message: str, key: str | None = None):
-        super().__init__(message)
-        self.key = key
 
 
 def lame(E: float, nu: float, plane: str) -> tuple[float, float]:

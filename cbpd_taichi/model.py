@@ -13,18 +13,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import lattice as lat
+from .errors import InputError
 from .material import Material
 
 TIME_FUNCTIONS = {"constant": 0, "ramp": 1, "exp": 2, "linear": 3}
 BC_TYPES = ("velocity", "fixed", "traction", "pressure", "no_fail")
 
 
-class SceneError(ValueError):
+class SceneError(InputError):
     """A scene that cannot be built; ``key`` is the dotted path of the culprit."""
-
-    def __init__(self, message: str, key: str | None = None):
-        super().__init__(message)
-        self.key = key
 
 
 # --------------------------------------------------------------------------- regions

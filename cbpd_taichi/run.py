@@ -39,6 +39,7 @@ import yaml
 from . import __version__
 from . import checkpoint as ckpt
 from .analysis import CrackTracker, default_damage_threshold, first_shell, fragment_labels, rayleigh_speed
+from .errors import InputError
 from .model import SceneError, build_specimen  # noqa: F401  (SceneError re-exported for callers)
 from .simulation import choose_dt
 
@@ -71,8 +72,9 @@ ENERGY_TOLERANCE = 0.02
 EXIT_SIGNAL = {signal.SIGINT: 130, signal.SIGTERM: 143}
 
 
-class RunError(RuntimeError):
-    pass
+class RunError(InputError, RuntimeError):
+    """A run folder that cannot be used (an ``--out`` in the way, a history that does not fit
+    its checkpoint); ``file`` is the folder or file the message names."""
 
 
 def prepare(scene: dict):
@@ -99,7 +101,8 @@ def make_run_dir(out: str | None, name: str, force: bool) -> Path:
         if path.exists() and any(path.iterdir()) and not force:
             raise RunError(
                 f"--out {path}: the folder exists and is not empty; nothing was written. "
-                "Choose another --out, or add --force to overwrite its run files."
+                "Choose another --out, or add --force to overwrite its run files.",
+                file=path,
             )
     path.mkdir(parents=True, exist_ok=True)
     return path
@@ -738,7 +741,7 @@ def truncate_history(path: Path, n_bytes: int, rows: int) -> None:
 def check_history(path: Path, n_bytes: int, rows: int) -> None:
     """RunError unless ``path`` starts with the header and ``rows`` complete rows in ``n_bytes``."""
     if not path.is_file():
-        raise RunError(f"{path}: missing; the checkpoint expects {rows} history rows in it.")
+        raise RunError(f"{path}: missing; the checkpoint expects {rows} history rows in it.", file=path)
     size = path.stat().st_size
     with open(path, "rb") as f:
         head = f.read(n_bytes)
@@ -747,7 +750,8 @@ def check_history(path: Path, n_bytes: int, rows: int) -> None:
         raise RunError(
             f"{path}: holds {lines - 1 if lines else 0} complete rows in its first {len(head)} bytes, "
             f"the checkpoint expects {rows} rows in {n_bytes} bytes; the history does not belong "
-            "to this checkpoint."
+            "to this checkpoint.",
+            file=path,
         )
 
 

@@ -17,16 +17,18 @@ from pathlib import Path
 
 import yaml
 
+from .errors import InputError
 
-class SceneFileError(ValueError):
-    """A scene that fails validation: ``file``, ``key`` (dotted path), ``fix``."""
+
+class SceneFileError(InputError):
+    """A scene that fails validation: ``file``, ``key`` (dotted path), ``problem``, ``fix``."""
 
     def __init__(self, file, key: str, problem: str, fix: str = ""):
-        self.file, self.key, self.problem, self.fix = str(file), key, problem, fix
-        msg = f"{self.file}: {key}: {problem}"
+        msg = f"{file}: {key}: {problem}"
         if fix:
             msg += f" Fix: {fix}"
-        super().__init__(msg)
+        super().__init__(msg, key, file=file, fix=fix)
+        self.problem = problem
 
 
 # --------------------------------------------------------------------------- units

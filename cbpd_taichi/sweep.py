@@ -54,6 +54,7 @@ from pathlib import Path
 
 import yaml
 
+from .errors import InputError
 from .schema import SceneFileError
 
 SWEEP_KEYS = ("name", "description", "scene", "base", "runs", "grid", "quick", "report")
@@ -382,8 +383,6 @@ def load_scene(scene_path, overrides, file_label=None):
 def _check_run(sweep: Sweep, run: SweepRun):
     """(scene, spec, dt, dt_stable) of one run, or raise SweepFileError naming the run."""
     from . import run as run_mod
-    from .material import MaterialError
-    from .model import SceneError
 
     where = f"{sweep.file}: run '{run.label}'"
     try:
@@ -391,8 +390,8 @@ def _check_run(sweep: Sweep, run: SweepRun):
         spec, dt, dt_stable = run_mod.prepare(scene)
     except SceneFileError as e:
         raise SweepFileError(where, e.key, e.problem + _culprit(run, e.key), e.fix) from None
-    except (SceneError, MaterialError) as e:
-        key = getattr(e, "key", None) or "(scene)"
+    except InputError as e:  # SceneError, MaterialError, TimeStepError: the scene's values
+        key = e.key or "(scene)"
         raise SweepFileError(
             where, key, str(e) + _culprit(run, key), "change this run's override (or the base scene)."
         ) from None
@@ -938,7 +937,7 @@ def main_sweep(args) -> int:
             threads=getattr(args, "threads", None),
             max_runs_per_worker=getattr(args, "max_runs_per_worker", None),
         )
-    except SceneFileError as e:
+    except InputError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     rows = read_csv(path)

@@ -498,14 +498,11 @@ def main_view(args) -> int:
         return 2
 
     from . import init, run
-    from .material import MaterialError
-    from .model import SceneError
+    from .errors import InputError, report_input_error
 
     try:
         spec, dt, dt_stable = run.prepare(scene)
-    except (SceneFileError, run.RunError, SceneError, MaterialError) as e:
-        from .cli import report_input_error
-
+    except InputError as e:
         return report_input_error(e, path)
     size = size or default_window_size(spec.x)
     init(getattr(args, "arch", None) or "cpu", "f64")
