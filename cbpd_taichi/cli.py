@@ -131,27 +131,10 @@ def _bench(args) -> int:
 
 
 def _load_scene(args):
-    """Resolve, override and validate a scene; exit status 2 with the message on error."""
-    import yaml
+    """``(file, validated scene)`` of the scene argument with its ``--set`` and ``--t-end``."""
+    from . import registry
 
-    from . import registry, schema
-
-    path = registry.resolve(args.scene)
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as e:
-        raise schema.SceneFileError(
-            path, "(yaml)", f"not valid YAML: {e}", "fix the syntax at the line shown."
-        ) from None
-    if not isinstance(raw, dict):
-        raise schema.SceneFileError(
-            path, "(top level)", "the file is not a YAML mapping", "start from an example in scenes/."
-        )
-    sets = list(args.set or [])
-    if args.t_end is not None:
-        sets.append(f"time.t_end={args.t_end}")
-    raw = schema.apply_overrides(raw, sets, path)
-    return path, schema.validate(raw, f"{path}" + (" (with --set overrides)" if sets else ""))
+    return registry.load(args.scene, args.set or (), t_end=args.t_end)
 
 
 def _remove_if_empty(d):
@@ -238,8 +221,6 @@ def _resume(args) -> int:
     """Continue an interrupted run from RUN_DIR/checkpoint.npz to t_end."""
     from pathlib import Path
 
-    import yaml
-
     from . import checkpoint as ckpt
     from . import init, run, schema
 
@@ -253,12 +234,7 @@ def _resume(args) -> int:
         )
         return 2
     try:
-        raw = yaml.safe_load(cfg.read_text())
-    except yaml.YAMLError as e:
-        print(f"error: {cfg}: not valid YAML: {e}", file=sys.stderr)
-        return 2
-    try:
-        scene = schema.validate(raw, cfg)
+        scene = schema.load(cfg)
         arrays, meta = ckpt.read(cp, scene=scene)
         if meta.get("reason") == "diverged":
             raise ckpt.CheckpointError(
@@ -385,8 +361,6 @@ def _render(args) -> int:
     """Re-render a run folder's saved states with other fields or settings."""
     from pathlib import Path
 
-    import yaml
-
     from . import init, schema
     from .frames import FrameWriter, load_states
     from .model import build_specimen
@@ -400,7 +374,7 @@ def _render(args) -> int:
             file=sys.stderr,
         )
         return 2
-    scene = schema.validate(yaml.safe_load(cfg.read_text()), cfg)
+    scene = schema.load(cfg)
     states = load_states(run_dir)
     if not states:
         print(f"error: {run_dir}/states: no saved states to render", file=sys.stderr)

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import yaml
 
+from . import schema
 from .schema import SceneFileError
 
 
@@ -66,3 +67,14 @@ def resolve(name_or_path: str) -> Path:
             f"{hint}Choose one of: {', '.join(scenes)} (python -m cbpd_taichi list), or give a path to a YAML file.",
         )
     return scenes[name_or_path]
+
+
+def load(name_or_path: str, overrides=(), label=None, *, t_end: float | None = None) -> tuple[Path, dict]:
+    """``(file, validated scene)`` of a registered scene name or a YAML path, with ``overrides``
+    (``key.path=value``) and ``t_end`` [s] (replaces ``time.t_end``, applied last) applied: see
+    :func:`cbpd_taichi.schema.load`."""
+    path = resolve(name_or_path)
+    overrides = list(overrides)
+    if t_end is not None:
+        overrides.append(f"time.t_end={t_end}")
+    return path, schema.load(path, overrides, label)

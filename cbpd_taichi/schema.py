@@ -459,8 +459,9 @@ def validate(raw: dict, file="<scene>") -> dict:
     return scene
 
 
-def load(path) -> dict:
-    """Read and validate a scene file."""
+def read_raw(path) -> dict:
+    """The raw mapping of a YAML scene file (not yet validated); SceneFileError naming the
+    file when it cannot be read, is not valid YAML or is not a mapping."""
     path = Path(path)
     try:
         text = path.read_text()
@@ -470,7 +471,26 @@ def load(path) -> dict:
         raw = yaml.safe_load(text)
     except yaml.YAMLError as e:
         raise SceneFileError(path, "(yaml)", f"not valid YAML: {e}", "fix the syntax at the line shown.") from None
-    return validate(raw, path)
+    if not isinstance(raw, dict):
+        raise SceneFileError(path, "(top level)", "the file is not a YAML mapping", "start from an example in scenes/.")
+    return raw
+
+
+def load(path, overrides=(), label=None) -> dict:
+    """The validated scene of a YAML file, with ``--set``-style ``overrides`` (``key.path=value``,
+    see :func:`apply_overrides`) applied first: the one scene loader (the CLI, the viewer, sweeps
+    and the registry read scenes through it).
+
+    Errors are :class:`SceneFileError` naming ``label`` (default: the path, and for validation
+    with overrides "PATH (with --set overrides)"), the key and the fix."""
+    path = Path(path)
+    overrides = list(overrides)
+    raw = read_raw(path)
+    if overrides:
+        raw = apply_overrides(raw, overrides, path if label is None else label)
+    if label is None:
+        label = f"{path} (with --set overrides)" if overrides else path
+    return validate(raw, label)
 
 
 def apply_overrides(raw: dict, sets: list[str], file="<scene>") -> dict:

@@ -364,29 +364,14 @@ def load_sweep(path, *, quick: bool = False, extra=()) -> Sweep:
 
 
 # ------------------------------------------------------------------------------------------ validation
-def load_scene(scene_path, overrides, file_label=None):
-    """The validated scene of ``scene_path`` with ``overrides`` applied (raises SceneFileError)."""
-    from . import schema
-
-    scene_path = Path(scene_path)
-    label = file_label or str(scene_path)
-    try:
-        raw = yaml.safe_load(scene_path.read_text())
-    except yaml.YAMLError as e:
-        raise SceneFileError(
-            scene_path, "(yaml)", f"not valid YAML: {e}", "fix the syntax at the line shown."
-        ) from None
-    raw = schema.apply_overrides(raw, list(overrides), label)
-    return schema.validate(raw, label)
-
-
 def _check_run(sweep: Sweep, run: SweepRun):
     """(scene, spec, dt, dt_stable) of one run, or raise SweepFileError naming the run."""
     from . import run as run_mod
+    from . import schema
 
     where = f"{sweep.file}: run '{run.label}'"
     try:
-        scene = load_scene(sweep.scene_path, run.overrides, f"{where} ({sweep.scene_path.name} with overrides)")
+        scene = schema.load(sweep.scene_path, run.overrides, f"{where} ({sweep.scene_path.name} with overrides)")
         spec, dt, dt_stable = run_mod.prepare(scene)
     except SceneFileError as e:
         raise SweepFileError(where, e.key, e.problem + _culprit(run, e.key), e.fix) from None
@@ -469,8 +454,9 @@ def run_one(scene_path, overrides, run_dir, arch="cpu", *, precision="f64", thre
     prepares the specimen, initialises Taichi (once per process) and runs quietly without rendering."""
     os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "false")
     from . import run as run_mod
+    from . import schema
 
-    scene = load_scene(scene_path, overrides, f"{scene_path} (with {len(overrides)} overrides)")
+    scene = schema.load(scene_path, overrides, f"{scene_path} (with {len(overrides)} overrides)")
     spec, dt, dt_stable = run_mod.prepare(scene)
     _ensure_taichi(arch, precision, threads)
     r = run_mod.Runner(

@@ -475,12 +475,12 @@ def default_window_size(x: np.ndarray, width: int = 1024) -> tuple[int, int]:
 
 def main_view(args) -> int:
     """``view`` command: returns the exit status (0 ok, 2 bad input or no display)."""
-    from .cli import _load_scene
-    from .schema import SceneFileError
+    from . import registry
+    from .errors import InputError, report_input_error
 
     try:
-        path, scene = _load_scene(args)
-    except SceneFileError as e:
+        path, scene = registry.load(args.scene, getattr(args, "set", None) or (), t_end=getattr(args, "t_end", None))
+    except InputError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     ok, reason = display_available()
@@ -498,7 +498,6 @@ def main_view(args) -> int:
         return 2
 
     from . import init, run
-    from .errors import InputError, report_input_error
 
     try:
         spec, dt, dt_stable = run.prepare(scene)
