@@ -40,11 +40,21 @@ class CheckpointError(RuntimeError):
 # --------------------------------------------------------------------------- config identity
 
 
+def to_plain(o):
+    """``o`` with NumPy scalars made Python numbers and tuples made lists, through dicts and
+    lists (for YAML and JSON)."""
+    if isinstance(o, dict):
+        return {k: to_plain(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [to_plain(v) for v in o]
+    if isinstance(o, np.generic):
+        return o.item()
+    return o
+
+
 def canonical_config(scene: dict) -> str:
     """The resolved scene as canonical JSON (sorted keys, exact float repr)."""
-    from .run import _to_plain
-
-    return json.dumps(_to_plain(scene), sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return json.dumps(to_plain(scene), sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
 def config_sha256(scene: dict) -> str:
@@ -67,10 +77,10 @@ def parse_every(text: str) -> tuple[str, float | int]:
         if n < 1:
             raise ValueError(f"{text!r}: the step count must be >= 1")
         return "steps", n
-    from .schema import Num, SceneFileError, _Ctx
+    from .schema import Context, Num, SceneFileError
 
     try:
-        v = Num("s", gt=0).check(text, "--checkpoint-every", _Ctx("--checkpoint-every"))
+        v = Num("s", gt=0).check(text, "--checkpoint-every", Context("--checkpoint-every"))
     except SceneFileError:
         raise ValueError(
             f"{text!r}: give simulated seconds (e.g. 5e-5 or '50 us') or a step count (e.g. 500steps)"

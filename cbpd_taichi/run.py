@@ -119,16 +119,6 @@ def versions() -> dict:
     }
 
 
-def _to_plain(o):
-    if isinstance(o, dict):
-        return {k: _to_plain(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_to_plain(v) for v in o]
-    if isinstance(o, np.generic):
-        return o.item()
-    return o
-
-
 def save_state(path: Path, solver, damage: np.ndarray) -> dict:
     """Compact state for re-rendering: float32 displacement [m], velocity [m/s],
     strain-energy density [J/m^3] and damage; returns the arrays as saved."""
@@ -158,7 +148,7 @@ def write_json_atomic(path: Path, obj) -> None:
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
     with open(tmp, "w") as f:
-        f.write(json.dumps(_finite_or_none(_to_plain(obj)), indent=2, allow_nan=False) + "\n")
+        f.write(json.dumps(_finite_or_none(ckpt.to_plain(obj)), indent=2, allow_nan=False) + "\n")
         f.flush()
         os.fsync(f.fileno())
     os.replace(tmp, path)
@@ -298,7 +288,7 @@ class Runner:
                 "# fully resolved scene (SI units), written by cbpd_taichi "
                 + __version__
                 + "\n"
-                + yaml.safe_dump(_to_plain(sc), sort_keys=False)
+                + yaml.safe_dump(ckpt.to_plain(sc), sort_keys=False)
             )
         t0 = time.perf_counter()
         self.solver = solver = Solver(spec, self.dt)

@@ -425,7 +425,9 @@ SCENE = Dict(
 )
 
 
-class _Ctx:
+class Context:
+    """Where a value being checked comes from: ``fail`` raises SceneFileError naming ``file``."""
+
     def __init__(self, file):
         self.file = file
 
@@ -435,7 +437,7 @@ class _Ctx:
 
 def validate(raw: dict, file="<scene>") -> dict:
     """The validated, fully resolved scene (defaults filled in, units converted)."""
-    ctx = _Ctx(file)
+    ctx = Context(file)
     if not isinstance(raw, dict):
         ctx.fail("(top level)", "the file is not a YAML mapping", "start from an example in scenes/.")
     scene = SCENE.check(raw, "", ctx)

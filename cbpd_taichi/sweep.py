@@ -627,7 +627,9 @@ def _prepare_out(out_dir: Path, sweep: Sweep):
     out_dir.mkdir(parents=True, exist_ok=True)
 
 
-def _record(out_dir, sweep, info):
+def record(out_dir, sweep, info):
+    """Write ``out_dir/sweep.yaml``: the sweep as run (its runs' overrides and references, and
+    ``info`` per label from :func:`validate_runs`)."""
     doc = {
         "name": sweep.name,
         "file": str(sweep.file),
@@ -642,6 +644,9 @@ def _record(out_dir, sweep, info):
     (out_dir / "sweep.yaml").write_text(
         "# the sweep as run, written by cbpd_taichi.sweep\n" + yaml.safe_dump(doc, sort_keys=False)
     )
+
+
+_record = record  # the old name (tools/reproduce_paper's report reads it until it moves)
 
 
 def run_sweep(
@@ -731,7 +736,7 @@ def run_sweeps(
         _check_out(od, sw, force)
     for (sw, od), info in zip(items, infos, strict=True):
         _prepare_out(od, sw)
-        _record(od, sw, info)
+        record(od, sw, info)
     jobs = []  # (cost, sweep index, label, scene path, overrides, run dir)
     for k, ((sw, od), info) in enumerate(zip(items, infos, strict=True)):
         for r in sw.runs:

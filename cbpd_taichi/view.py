@@ -368,7 +368,7 @@ class Viewer:
         """Draw the particles into a GGUI canvas (state is re-read only when it changed)."""
         import taichi as ti
 
-        from .render import _quiet_taichi
+        from .render import quiet_taichi
 
         if self._gpos is None:
             n = max(self.spec.n, 1)
@@ -380,7 +380,7 @@ class Viewer:
             self._gcol.from_numpy(col)
             self._dirty = False
         canvas.set_background_color(BACKGROUND)
-        with _quiet_taichi():
+        with quiet_taichi():
             canvas.circles(self._gpos, radius=self.radius_px / self.size[1], per_vertex_color=self._gcol)
 
     def draw_hud(self, gui):
@@ -507,11 +507,11 @@ def main_view(args) -> int:
     init(getattr(args, "arch", None) or "cpu", "f64")
     import taichi as ti
 
-    from .render import _quiet_taichi
+    from .render import quiet_taichi
     from .solver import Solver
 
     try:
-        with _quiet_taichi():
+        with quiet_taichi():
             window = ti.ui.Window(f"cbpd_taichi — {scene['name']}", size, show_window=True, vsync=True)
     except Exception as exc:  # no Vulkan, no GGUI in this build, display refused ...
         print(headless_message(args, f"{type(exc).__name__}: {exc}"), file=sys.stderr)

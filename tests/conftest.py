@@ -13,6 +13,7 @@ import pytest
 TIERS = {
     "unit": (
         "test_analysis.py",
+        "test_architecture.py",
         "test_bench.py",
         "test_fem.py",
         "test_frames.py",

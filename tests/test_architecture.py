@@ -1,0 +1,169 @@
+"""The package's shape (issue 13): no import cycle between its modules, and no private name
+(a leading underscore) taken from another of its modules.
+
+Every module of ``cbpd_taichi`` is parsed with ``ast`` (nothing is imported); every import
+counts, at module level and inside functions, since a function-level import only defers
+a cycle to the first call.
+"""
+
+import ast
+from pathlib import Path
+
+PKG = Path(__file__).resolve().parent.parent / "cbpd_taichi"
+
+# Files outside this rule for now, each with the private names it may still take (module,
+# name). solver.py and simulation.py are being split into cbpd_taichi/models/, and report.py
+# moves to tools/ (issue 13); empty this table as those land, then drop it.
+ALLOWED = {
+    "cbpd_taichi/report.py": {("cbpd_taichi.sweep", "_record")},
+}
+
+
+def module_name(path: Path, root: Path) -> str:
+    parts = path.relative_to(root.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def modules(root: Path = PKG) -> dict:
+    """{dotted module name: (path relative to the package's parent, ast tree)} of every module of a package."""
+    return {
+        module_name(p, root): (p.relative_to(root.parent), ast.parse(p.read_text(), str(p)))
+        for p in sorted(root.rglob("*.py"))
+    }
+
+
+def _base(mod: str, is_pkg: bool, node: ast.ImportFrom) -> str:
+    """The absolute module an ``ImportFrom`` reads from."""
+    if node.level == 0:
+        return node.module or ""
+    parts = mod.split(".")
+    if not is_pkg:
+        parts = parts[:-1]
+    parts = parts[: len(parts) - (node.level - 1)]
+    return ".".join(parts + ([node.module] if node.module else []))
+
+
+def imports(mods: dict):
+    """{module: [(imported package module, name taken or None, line)]} and the local names
+    bound to package modules ({module: {local name: package module}})."""
+    edges, bound = {}, {}
+    for mod, (path, tree) in mods.items():
+        is_pkg = path.name == "__init__.py"
+        out, names = [], {}
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                for a in node.names:
+                    if a.name in mods:
+                        out.append((a.name, None, node.lineno))
+                        if a.asname:
+                            names[a.asname] = a.name
+            elif isinstance(node, ast.ImportFrom):
+                base = _base(mod, is_pkg, node)
+                if base not in mods:
+                    continue
+                for a in node.names:
+                    sub = f"{base}.{a.name}"
+                    if sub in mods:  # from . import schema: the submodule
+                        out.append((sub, None, node.lineno))
+                        names[a.asname or a.name] = sub
+                    else:
+                        out.append((base, a.name, node.lineno))
+        edges[mod], bound[mod] = out, names
+    return edges, bound
+
+
+def private(name: str) -> bool:
+    return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
+
+
+def cycles(graph: dict) -> list:
+    """The strongly connected components of more than one module (Tarjan)."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def private_uses(mods: dict, edges: dict, bound: dict) -> list:
+    """(file, module, private name, line) for each private name a module takes from another:
+    ``from .x import _y`` and ``x._y`` after ``from . import x``."""
+    out = []
+    for mod, (path, tree) in mods.items():
+        taken = [(t, n, line) for t, n, line in edges[mod] if n and private(n) and t != mod]
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and private(node.attr):
+                t = bound[mod].get(node.value.id)
+                if t is not None and t != mod:
+                    taken.append((t, node.attr, node.lineno))
+        out += [(path.as_posix(), t, n, line) for t, n, line in taken]
+    return out
+
+
+def test_the_checks_see_a_cycle_and_a_private_name(tmp_path):
+    """The checks on a made-up package: a cycle through a function-level import, a private
+    name imported and one read as an attribute; they must be able to fail."""
+    pkg = tmp_path / "p"
+    (pkg / "sub").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "a.py").write_text("from . import b\n\n_hidden = 1\n")
+    (pkg / "b.py").write_text("def f():\n    from .a import _hidden, b\n    return _hidden\n")
+    (pkg / "sub" / "__init__.py").write_text("")
+    (pkg / "sub" / "c.py").write_text("from .. import a as aa\nfrom ..b import f\n\nX = aa._hidden\n")
+    mods = modules(pkg)
+    assert set(mods) == {"p", "p.a", "p.b", "p.sub", "p.sub.c"}
+    edges, bound = imports(mods)
+    assert bound["p.sub.c"] == {"aa": "p.a"}
+    graph = {m: {t for t, _, _ in e if t != m} for m, e in edges.items()}
+    assert cycles(graph) == [["p.a", "p.b"]]
+    uses = {(f, n, line) for f, _, n, line in private_uses(mods, edges, bound)}
+    assert uses == {("p/b.py", "_hidden", 2), ("p/sub/c.py", "_hidden", 4)}
+    assert private("_x") and not private("__version__") and not private("x")
+
+
+def test_no_import_cycle_between_package_modules():
+    mods = modules()
+    edges, _ = imports(mods)
+    graph = {m: {t for t, _, _ in e if t != m} for m, e in edges.items()}
+    found = cycles(graph)
+    detail = [
+        f"{m} -> {t} (line {line})" for comp in found for m in comp for t, _, line in edges[m] if t in comp and t != m
+    ]
+    assert not found, "import cycles:\n" + "\n".join(detail)
+
+
+def test_no_private_name_from_another_module():
+    mods = modules()
+    uses = private_uses(mods, *imports(mods))
+    bad = [f"{f}:{line}: {n} from {t}" for f, t, n, line in uses if (t, n) not in ALLOWED.get(f, set())]
+    assert not bad, "private names taken from another module (make them public):\n" + "\n".join(bad)
+
+
+def test_the_allow_list_holds_only_what_is_still_used():
+    """An entry of ALLOWED that no longer matches anything must go."""
+    mods = modules()
+    used = {(f, t, n) for f, t, n, _ in private_uses(mods, *imports(mods))}
+    stale = sorted((f, t, n) for f, names in ALLOWED.items() for t, n in names if (f, t, n) not in used)
+    assert not stale, f"remove from ALLOWED: {stale}"
