@@ -144,11 +144,11 @@ def square_specimen(nx: int, ny: int, m: float, dx: float = 1e-3):
     """Specimen of a free nx x ny square lattice (the material of :func:`beam_scene`).
 
     The same particles, families (partial-area weights) and reverse bonds as
-    :func:`cbpd_taichi.model.build_specimen` of the rectangle (a test checks it),
+    :func:`cbpd_taichi.specimen.build_specimen` of the rectangle (a test checks it),
     built from the lattice stencil: seconds instead of minutes at 1M particles and m = 6.
     """
     from . import lattice as lat
-    from .model import Specimen, build_specimen
+    from .specimen import Specimen, build_specimen
 
     material = build_specimen(beam_scene(max(8, 2 * math.ceil(m) + 4), max(8, 2 * math.ceil(m) + 4), m, dx)).material
     delta = m * dx
@@ -303,7 +303,7 @@ def run(nx=228, ny=76, m=3.0, steps=25, with_algorithm1=True, reference=True) ->
     """The notched-beam lattice, the three kernels in the current runtime (plain
     ``bench``); with ``reference``, also the O(N) and bond-based kernels on the
     lattice of the issue's numba and OpenCL figures (``reference_lattice``)."""
-    from .model import build_specimen
+    from .specimen import build_specimen
 
     spec = build_specimen(beam_scene(nx, ny, m))
     out = {

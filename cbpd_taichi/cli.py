@@ -363,7 +363,7 @@ def _render(args) -> int:
 
     from . import init, schema
     from .frames import FrameWriter, load_states
-    from .model import build_specimen
+    from .specimen import build_specimen
 
     run_dir = Path(args.run_dir)
     cfg = run_dir / "config.yaml"

@@ -40,8 +40,8 @@ from . import __version__
 from . import checkpoint as ckpt
 from .analysis import CrackTracker, default_damage_threshold, first_shell, fragment_labels, rayleigh_speed
 from .errors import InputError
-from .model import SceneError, build_specimen  # noqa: F401  (SceneError re-exported for callers)
 from .simulation import choose_dt
+from .specimen import SceneError, build_specimen  # noqa: F401  (SceneError re-exported for callers)
 
 HISTORY_COLUMNS = [
     ("t", "s"),

@@ -3,7 +3,7 @@
 import numpy as np
 
 from cbpd_taichi import bench
-from cbpd_taichi.model import build_specimen
+from cbpd_taichi.specimen import build_specimen
 
 
 def test_square_specimen_is_the_scene_specimen():

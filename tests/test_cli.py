@@ -128,7 +128,7 @@ def test_broken_bond_fraction_counts_only_the_bonds_the_run_broke(tmp_path):
     """summary.json's broken_bond_fraction: bonds broken by the run over all bonds; the
     pre-crack's cut bonds, broken from the start (history.csv counts them), are not in it."""
     from cbpd_taichi import schema
-    from cbpd_taichi.model import build_specimen
+    from cbpd_taichi.specimen import build_specimen
 
     spec = build_specimen(schema.load(DATA / "notched.yaml"))
     n_cut = int(spec.cut.sum()) // 2

@@ -7,8 +7,8 @@ import pytest
 from helpers import scene
 
 from cbpd_taichi import lattice as lat
-from cbpd_taichi.model import SceneError, build_specimen
 from cbpd_taichi.simulation import TimeStepError, choose_dt
+from cbpd_taichi.specimen import SceneError, build_specimen
 
 
 @pytest.mark.parametrize("kind", ["square", "hex"])

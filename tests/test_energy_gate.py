@@ -13,10 +13,10 @@ import pytest
 import yaml
 from helpers import scene
 
-from cbpd_taichi.model import build_specimen
 from cbpd_taichi.run import balance_error
 from cbpd_taichi.simulation import choose_dt
 from cbpd_taichi.solver import Solver
+from cbpd_taichi.specimen import build_specimen
 
 DATA = Path(__file__).parent / "data"
 

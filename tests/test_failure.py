@@ -14,10 +14,10 @@ import pytest
 import reference as ref
 from helpers import scene
 
-from cbpd_taichi.model import build_specimen
 from cbpd_taichi.schema import load
 from cbpd_taichi.simulation import Simulation
 from cbpd_taichi.solver import Solver
+from cbpd_taichi.specimen import build_specimen
 
 DATA = pathlib.Path(__file__).parent / "data"
 PATCH = [{"type": "rectangle", "x": [0, 0.008], "y": [0, 0.008]}]

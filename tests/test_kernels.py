@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from helpers import fd_forces, scene
 
-from cbpd_taichi.model import build_specimen
 from cbpd_taichi.solver import Solver
+from cbpd_taichi.specimen import build_specimen
 
 
 def small_patch(**over):

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from helpers import scene
 
-from cbpd_taichi import model
-from cbpd_taichi.model import build_specimen
+from cbpd_taichi import specimen
 from cbpd_taichi.solver import Solver
+from cbpd_taichi.specimen import build_specimen
 
 W, H, h = 0.03, 0.012, 0.001  # plate [m]
 LATTICES = [("square", 0.0), ("square", 30.0), ("square", 45.0), ("hex", 0.0), ("hex", 17.0)]
@@ -46,7 +46,7 @@ def reloaded(base, bc):
     spec.bgroup, spec.bamp, spec.brad = np.full(n, -1, np.int32), np.zeros((n, 2)), np.zeros(n)
     spec.vgroup, spec.vmask, spec.vamp = np.full(n, -1, np.int32), np.zeros((n, 2)), np.zeros((n, 2))
     spec.groups = []
-    model._apply_bc(spec, bc, "boundary[0]")
+    specimen._apply_bc(spec, bc, "boundary[0]")
     return spec
 
 

@@ -8,8 +8,8 @@ from helpers import scene
 
 from cbpd_taichi import lattice as lat
 from cbpd_taichi.material import Material, MaterialError, effective_from_C, nu_stable_max
-from cbpd_taichi.model import build_specimen
 from cbpd_taichi.solver import Solver
+from cbpd_taichi.specimen import build_specimen
 
 
 def patch_constants(spec):

@@ -13,8 +13,8 @@ import pytest
 from helpers import fd_forces, scene
 
 from cbpd_taichi.material import Material, nu_stable_max
-from cbpd_taichi.model import build_specimen
 from cbpd_taichi.solver import Solver
+from cbpd_taichi.specimen import build_specimen
 
 PATCH7 = [{"type": "rectangle", "x": [0, 0.007], "y": [0, 0.007]}]
 

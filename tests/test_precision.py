@@ -50,7 +50,7 @@ def _patch_spec(x0: float, pulled: bool = False):
     sys.path.insert(0, str(HERE))
     from helpers import scene
 
-    from cbpd_taichi.model import build_specimen
+    from cbpd_taichi.specimen import build_specimen
 
     over = {"geometry__shapes": [{"type": "rectangle", "x": [x0, x0 + 0.008], "y": [0.0, 0.008]}]}
     if pulled:

@@ -18,9 +18,9 @@ import numpy as np
 import pytest
 from helpers import require_module
 
-from cbpd_taichi.model import build_specimen
 from cbpd_taichi.schema import load
 from cbpd_taichi.simulation import Simulation
+from cbpd_taichi.specimen import build_specimen
 
 DATA = Path(__file__).parent / "data"
 

@@ -18,8 +18,8 @@ import pytest
 from helpers import scene
 
 from cbpd_taichi.material import brillouin_samples, dynamical_matrix
-from cbpd_taichi.model import build_specimen
 from cbpd_taichi.solver import Solver
+from cbpd_taichi.specimen import build_specimen
 
 N = 96  # particles per side
 DX = 1e-3

@@ -120,7 +120,7 @@ def _adr(scene: dict):
     """A simulation for adaptive dynamic relaxation: fictitious step 1 (as ``run.prepare``
     does for ``time.solver: adr``; the stable explicit step does not apply)."""
     import cbpd_taichi as cb
-    from cbpd_taichi.model import build_specimen
+    from cbpd_taichi.specimen import build_specimen
 
     return cb.Simulation(build_specimen(_validate(scene)), 1.0)
 
