@@ -6,8 +6,7 @@ Importing this package never starts a Taichi backend: call :func:`init` first
 
 __version__ = "0.1.0"
 
-ARCHS = ("cpu", "gpu", "cuda", "vulkan")
-PRECISIONS = ("f64", "f32")
+from .constants import ARCHS, PRECISIONS
 
 
 def init(arch: str = "cpu", precision: str = "f64", **kwargs):

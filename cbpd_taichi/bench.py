@@ -30,10 +30,12 @@ import time
 
 import numpy as np
 
+from .constants import PRECISIONS
+
 MODELS = ("cbpd", "algorithm1", "bond_based")
 ALL_SIZES = {"10k": 10_000, "100k": 100_000, "1M": 1_000_000}
 ALL_M = (3.0, 6.0)
-ALL_PRECISIONS = ("f64", "f32")
+ALL_PRECISIONS = PRECISIONS
 # the kernels as named in the tables
 NAMES = {"cbpd": "conjugated bond, O(N)", "bond_based": "standard bond-based", "algorithm1": "Algorithm 1 (paper)"}
 

@@ -6,6 +6,18 @@ import argparse
 import json
 import sys
 
+from .constants import (
+    ARCHS,
+    CALIBRATIONS,
+    FAMILY_RULES,
+    FIELDS,
+    LATTICES,
+    MODELS,
+    PAIR_TERMS,
+    PLANES,
+    PRECISIONS,
+    RENDERERS,
+)
 from .errors import InputError, report_input_error
 
 
@@ -431,15 +443,15 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--dx", type=float, required=True, help="lattice spacing [m]")
     c.add_argument("--m", type=float, default=3.0, help="horizon in spacings, delta = m dx")
     c.add_argument("--h", type=float, default=None, help="thickness [m] (default dx)")
-    c.add_argument("--lattice", choices=["square", "hex"], default="square")
-    c.add_argument("--family", choices=["partial_area", "lt", "le"], default="partial_area")
-    c.add_argument("--plane", choices=["strain", "stress"], default="strain")
-    c.add_argument("--calibration", choices=["lattice", "continuum"], default="lattice")
-    c.add_argument("--model", choices=["cbpd", "bond_based"], default="cbpd")
+    c.add_argument("--lattice", choices=LATTICES, default=LATTICES[0])
+    c.add_argument("--family", choices=FAMILY_RULES, default=FAMILY_RULES[0])
+    c.add_argument("--plane", choices=PLANES, default=PLANES[0])
+    c.add_argument("--calibration", choices=CALIBRATIONS, default=CALIBRATIONS[0])
+    c.add_argument("--model", choices=MODELS, default=MODELS[0])
     c.add_argument(
         "--pair-term",
-        choices=["auto", "rotation"],
-        default="auto",
+        choices=PAIR_TERMS,
+        default=PAIR_TERMS[0],
         help="bond-pair term: auto (rotation form where k_t >= 0, stretch form where k_t < 0, "
         "stable for every nu) or the paper's rotation form",
     )
@@ -449,8 +461,8 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("scene", help="run a registered scene or a YAML file into a run folder")
     s.add_argument("scene", help="scene name (see `list`) or path to a YAML file")
     s.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a scene value (repeatable)")
-    s.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
-    s.add_argument("--precision", default="f64", choices=["f64", "f32"])
+    s.add_argument("--arch", default=ARCHS[0], choices=ARCHS)
+    s.add_argument("--precision", default=PRECISIONS[0], choices=PRECISIONS)
     s.add_argument("--out", default=None, help="run folder (default out/<scene>-<timestamp>)")
     s.add_argument("--force", action="store_true", help="allow a non-empty --out folder")
     s.add_argument("--t-end", type=float, default=None, help="simulated end time [s] (overrides time.t_end)")
@@ -458,8 +470,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--vtu", action="store_true", help="also write vtu/state_NNNN.vtu for ParaView (needs meshio)")
     s.add_argument(
         "--renderer",
-        default="auto",
-        choices=["auto", "ggui", "raster"],
+        default=RENDERERS[0],
+        choices=RENDERERS,
         help="frame renderer: GGUI offscreen (needs Vulkan) or the pure-Taichi rasteriser",
     )
     s.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
@@ -488,12 +500,12 @@ def build_parser() -> argparse.ArgumentParser:
     rs.add_argument(
         "--arch",
         default=None,
-        choices=["cpu", "gpu", "cuda", "vulkan"],
+        choices=ARCHS,
         help="back end (default: the checkpoint's); the precision is always the checkpoint's",
     )
     rs.add_argument("--no-render", action="store_true", help="write no frames or GIF")
     rs.add_argument("--vtu", action="store_true", help="also write VTU files (needs meshio)")
-    rs.add_argument("--renderer", default="auto", choices=["auto", "ggui", "raster"])
+    rs.add_argument("--renderer", default=RENDERERS[0], choices=RENDERERS)
     rs.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
     rs.set_defaults(func=_resume)
 
@@ -502,13 +514,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--field",
         action="append",
-        choices=["damage", "energy", "displacement", "ux", "uy", "velocity"],
+        choices=FIELDS,
         help="field(s) to draw (default: the scene's output.fields)",
     )
     r.add_argument("--magnification", type=float, default=None, help="displacement magnification")
-    r.add_argument("--renderer", default="auto", choices=["auto", "ggui", "raster"])
+    r.add_argument("--renderer", default=RENDERERS[0], choices=RENDERERS)
     r.add_argument("--size", default=None, help="image size WxH in pixels")
-    r.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    r.add_argument("--arch", default=ARCHS[0], choices=ARCHS)
     r.add_argument("--out", default=None, help="output folder (default RUN_DIR/render)")
     r.add_argument("--force", action="store_true")
     r.add_argument("--vtu", action="store_true", help="also write VTU files for ParaView (needs meshio)")
@@ -527,9 +539,9 @@ def build_parser() -> argparse.ArgumentParser:
     ls.set_defaults(func=_list)
 
     b = sub.add_parser("bench", help="time one step of the O(N), Algorithm-1 and bond-based kernels")
-    b.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    b.add_argument("--arch", default=ARCHS[0], choices=ARCHS)
     b.add_argument(
-        "--precision", default=None, choices=["f64", "f32"], help="real precision (default f64; with --all: both)"
+        "--precision", default=None, choices=PRECISIONS, help="real precision (default f64; with --all: both)"
     )
     b.add_argument(
         "--steps",

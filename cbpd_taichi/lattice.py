@@ -11,8 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-LATTICES = ("square", "hex")
-FAMILY_RULES = ("partial_area", "lt", "le")
+from .constants import FAMILY_RULES, LATTICES
+
 MIN_FRACTION = 0.02  # partial-area cells below this fraction inside the horizon are not bonded
 
 

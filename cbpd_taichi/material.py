@@ -32,14 +32,16 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from . import lattice as lat
+from .constants import (  # noqa: F401  (the choice lists, importable from here as before)
+    BOND_ENERGIES,
+    CALIBRATIONS,
+    CRITICAL_ENERGIES,
+    MODELS,
+    PAIR_FORMS,
+    PAIR_TERMS,
+    PLANES,
+)
 from .errors import InputError
-
-PLANES = ("strain", "stress")
-MODELS = ("cbpd", "bond_based")
-CALIBRATIONS = ("continuum", "lattice")
-PAIR_TERMS = ("auto", "rotation")  # material.pair_term: auto = rotation where k_t >= 0, else stretch
-PAIR_FORMS = ("rotation", "stretch")
-BOND_ENERGIES = ("released", "eq39")  # material.bond_energy of the failure test
 
 
 class MaterialError(InputError):
@@ -286,8 +288,8 @@ class Material:
             bad("model", f"must be one of {MODELS}, got {self.model!r}")
         if self.plane not in PLANES:
             bad("plane", f"must be 'strain' or 'stress', got {self.plane!r}")
-        if self.critical_energy not in ("corrected", "paper_eq41"):
-            bad("critical_energy", f"must be 'corrected' or 'paper_eq41', got {self.critical_energy!r}")
+        if self.critical_energy not in CRITICAL_ENERGIES:
+            bad("critical_energy", f"must be one of {CRITICAL_ENERGIES}, got {self.critical_energy!r}")
         if self.calibration not in CALIBRATIONS:
             bad("calibration", f"must be one of {CALIBRATIONS}, got {self.calibration!r}")
         if self.bond_energy not in BOND_ENERGIES:

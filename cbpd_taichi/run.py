@@ -39,6 +39,15 @@ import yaml
 from . import __version__
 from . import checkpoint as ckpt
 from .analysis import CrackTracker, default_damage_threshold, first_shell, fragment_labels, rayleigh_speed
+from .constants import (  # the chunk and divergence limits and the energy tolerance (see there)
+    ADR_STEPS,
+    CHUNK_BOND_STEPS,
+    CREATED,
+    ENERGY_TOLERANCE,
+    HISTORY_ROWS,
+    MAX_CHUNK,
+    RUNAWAY,
+)
 from .errors import InputError
 from .simulation import choose_dt
 from .specimen import SceneError, build_specimen  # noqa: F401  (SceneError re-exported for callers)
@@ -56,19 +65,6 @@ HISTORY_COLUMNS = [
     ("crack_speed", "m/s"),
 ]
 
-# chunk cap: about CHUNK_BOND_STEPS (directed bonds x steps) per chunk, at most MAX_CHUNK
-# steps; on a CPU that is well under a second of wall time, the latency of a signal
-CHUNK_BOND_STEPS = 2_000_000
-MAX_CHUNK = 256
-# divergence: kinetic + strain above RUNAWAY x the energy put in, or kinetic + strain +
-# dissipated above CREATED x the energy put in (an unstable step shatters the specimen and
-# books the energy it created as dissipated, so the first test alone does not see it)
-RUNAWAY = 1e6
-CREATED = 10.0
-# a completed run whose |kinetic + strain + dissipated - external work| / scale exceeds this
-# (analysis.energy_tolerance) ends with status energy_error
-ENERGY_TOLERANCE = 0.02
-
 EXIT_SIGNAL = {signal.SIGINT: 130, signal.SIGTERM: 143}
 
 
@@ -82,7 +78,7 @@ def prepare(scene: dict):
     (specimen, dt, dt_stable)."""
     spec = build_specimen(scene)
     if scene["time"].get("solver") == "adr":
-        steps = int(scene["time"].get("adr_steps", 1000))
+        steps = int(scene["time"].get("adr_steps", ADR_STEPS))
         return spec, scene["time"]["t_end"] / steps, spec.material.stable_dt()
     dt, dt_stable = choose_dt(spec, scene["time"])
     return spec, dt, dt_stable
@@ -246,7 +242,7 @@ class Runner:
         t_end = float(sc["time"]["t_end"])
         n_steps = max(1, int(math.ceil(t_end / self.dt - 1e-9)))
         out = sc["output"]
-        hist_every = out.get("history_every", t_end / 200)
+        hist_every = out.get("history_every", t_end / HISTORY_ROWS)
         h_steps = max(1, int(round(hist_every / self.dt)))
         if out.get("frame_every"):
             f_steps = max(1, int(round(out["frame_every"] / self.dt)))

@@ -17,6 +17,23 @@ from pathlib import Path
 
 import yaml
 
+from .constants import (  # noqa: F401  (FIELDS importable from here as before)
+    BOND_ENERGIES,
+    CALIBRATIONS,
+    CRITICAL_ENERGIES,
+    DEFAULT_FIELDS,
+    DEFAULT_FRAMES,
+    DEFAULT_MAGNIFICATION,
+    FAMILY_RULES,
+    FIELDS,
+    FRAGMENT_DAMAGE,
+    LATTICES,
+    MIN_FRAGMENT,
+    MODELS,
+    PAIR_TERMS,
+    PLANES,
+    TIME_SOLVERS,
+)
 from .errors import InputError
 
 
@@ -331,7 +348,6 @@ BC = Tagged(
         "no_fail": Dict({"region": REGION}, required=("region",)),
     }
 )
-FIELDS = ("damage", "energy", "displacement", "ux", "uy", "velocity")
 
 SCENE = Dict(
     {
@@ -345,41 +361,41 @@ SCENE = Dict(
             required=("shapes",),
         ),
         "lattice": Dict(
-            {"type": Str(("square", "hex")), "dx": POS_M, "angle": Num("deg"), "origin": POINT},
+            {"type": Str(LATTICES), "dx": POS_M, "angle": Num("deg"), "origin": POINT},
             required=("dx",),
-            defaults={"type": "square", "angle": 0.0},
+            defaults={"type": LATTICES[0], "angle": 0.0},
         ),
         "horizon": Dict(
-            {"m": Num(ge=1.0, le=12.0), "delta": POS_M, "family": Str(("partial_area", "lt", "le"))},
+            {"m": Num(ge=1.0, le=12.0), "delta": POS_M, "family": Str(FAMILY_RULES)},
             one_of=(("m", "delta"),),
-            defaults={"family": "partial_area"},
+            defaults={"family": FAMILY_RULES[0]},
         ),
         "material": Dict(
             {
-                "model": Str(("cbpd", "bond_based")),
+                "model": Str(MODELS),
                 "E": Num("Pa", gt=0),
                 "nu": Num(gt=-1.0, lt=0.5),
                 "rho": Num("kg/m^3", gt=0),
                 "G_c": Num("J/m^2", gt=0),
                 "K_Ic": Num("Pa m^0.5", gt=0),
-                "plane": Str(("strain", "stress")),
+                "plane": Str(PLANES),
                 "thickness": POS_M,
-                "calibration": Str(("lattice", "continuum")),
-                "critical_energy": Str(("corrected", "paper_eq41")),
+                "calibration": Str(CALIBRATIONS),
+                "critical_energy": Str(CRITICAL_ENERGIES),
                 "tension_only": Bool(),
-                "pair_term": Str(("auto", "rotation")),
-                "bond_energy": Str(("released", "eq39")),
+                "pair_term": Str(PAIR_TERMS),
+                "bond_energy": Str(BOND_ENERGIES),
             },
             required=("E", "rho", "thickness"),
             one_of=(("G_c", "K_Ic"),),
             defaults={
-                "model": "cbpd",
-                "plane": "strain",
-                "calibration": "lattice",
-                "critical_energy": "corrected",
+                "model": MODELS[0],
+                "plane": PLANES[0],
+                "calibration": CALIBRATIONS[0],
+                "critical_energy": CRITICAL_ENERGIES[0],
                 "tension_only": False,
-                "pair_term": "auto",
-                "bond_energy": "released",
+                "pair_term": PAIR_TERMS[0],
+                "bond_energy": BOND_ENERGIES[0],
             },
         ),
         "boundary": ListOf(BC),
@@ -389,11 +405,11 @@ SCENE = Dict(
                 "dt": Num("s", gt=0),
                 "safety": Num(gt=0, le=1),
                 "allow_unstable_dt": Bool(),
-                "solver": Str(("explicit", "adr")),
+                "solver": Str(TIME_SOLVERS),
                 "adr_steps": Num(integer=True, gt=0),
             },
             required=("t_end",),
-            defaults={"solver": "explicit"},
+            defaults={"solver": TIME_SOLVERS[0]},
         ),
         "output": Dict(
             {
@@ -403,7 +419,7 @@ SCENE = Dict(
                 "fields": ListOf(Str(FIELDS)),
                 "magnification": Num(gt=0),
             },
-            defaults={"frames": 20, "fields": ["damage"], "magnification": 1.0},
+            defaults={"frames": DEFAULT_FRAMES, "fields": list(DEFAULT_FIELDS), "magnification": DEFAULT_MAGNIFICATION},
         ),
         "analysis": Dict(
             {
@@ -416,7 +432,7 @@ SCENE = Dict(
                 "fragment_damage": Num(gt=0, le=1),
                 "energy_tolerance": Num(gt=0, le=1),
             },
-            defaults={"min_fragment": 20, "fragment_damage": 0.5},
+            defaults={"min_fragment": MIN_FRAGMENT, "fragment_damage": FRAGMENT_DAMAGE},
         ),
         "reference": FreeDict(Num()),
     },
@@ -456,7 +472,7 @@ def validate(raw: dict, file="<scene>") -> dict:
     if "dt" in t and "safety" in t:
         ctx.fail("time.safety", "give time.dt or time.safety, not both.", "remove one of them.")
     out = scene["output"]
-    if "frame_every" in out and out.get("frames") not in (None, 0, 20):
+    if "frame_every" in out and out.get("frames") not in (None, 0, DEFAULT_FRAMES):
         ctx.fail("output.frames", "give output.frames or output.frame_every, not both.", "remove one of them.")
     return scene
 

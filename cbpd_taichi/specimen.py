@@ -13,11 +13,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import lattice as lat
+from .constants import BC_TYPES, TIME_FUNCTIONS
 from .errors import InputError
 from .material import Material
-
-TIME_FUNCTIONS = {"constant": 0, "ramp": 1, "exp": 2, "linear": 3}
-BC_TYPES = ("velocity", "fixed", "traction", "pressure", "no_fail")
 
 
 class SceneError(InputError):

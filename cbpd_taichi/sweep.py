@@ -54,6 +54,7 @@ from pathlib import Path
 
 import yaml
 
+from .constants import ARCHS, PRECISIONS
 from .errors import InputError
 from .schema import SceneFileError
 
@@ -892,8 +893,8 @@ def add_parser(subparsers):
     s.add_argument("--force", action="store_true", help="allow a non-empty --out (its run folders are replaced)")
     s.add_argument("--quick", action="store_true", help="apply the sweep file's quick: overrides (a smoke test)")
     s.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override for every run (repeatable)")
-    s.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
-    s.add_argument("--precision", default="f64", choices=["f64", "f32"])
+    s.add_argument("--arch", default=ARCHS[0], choices=ARCHS)
+    s.add_argument("--precision", default=PRECISIONS[0], choices=PRECISIONS)
     s.add_argument("--threads", type=int, default=None, help="CPU threads per worker (default cores / workers)")
     s.add_argument(
         "--max-runs-per-worker",

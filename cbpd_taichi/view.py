@@ -44,7 +44,9 @@ from pathlib import Path
 
 import numpy as np
 
-FIELD_ORDER = ("damage", "energy", "displacement", "ux", "uy", "velocity")
+from .constants import ARCHS, FIELDS
+
+FIELD_ORDER = FIELDS  # the f key cycles through them in this order
 MAGNIFICATIONS = (1, 10, 100, 1000)
 HUD_PX = 96  # pixels reserved at the top of the window for the heads-up sub-window
 BACKGROUND = (1.0, 1.0, 1.0)
@@ -551,7 +553,7 @@ def add_parser(subparsers):
     )
     v.add_argument("scene", help="scene name (see `list`) or path to a YAML file")
     v.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a scene value (repeatable)")
-    v.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    v.add_argument("--arch", default=ARCHS[0], choices=ARCHS)
     v.add_argument("--t-end", type=float, default=None, help="simulated end time [s] (overrides time.t_end)")
     v.add_argument(
         "--steps-per-frame",
