@@ -190,6 +190,61 @@ class _Signals:
         return False
 
 
+class History:
+    """``history.csv`` of a run: the header, then one row per history time
+    (``HISTORY_COLUMNS``, SI units), each flushed as it is written (no fsync: a checkpoint
+    fsyncs, see :meth:`sync`).
+
+    ``resume``: ``(n_bytes, rows)`` of a checkpoint; the file is cut back to its header and
+    first ``rows`` rows (RunError, changing nothing, if it does not hold them) and appended
+    to. ``rows_written`` counts every row of the file; ``energy_rows`` holds (t, kinetic,
+    strain, external work, dissipated) [s, J] of the rows written by this session.
+    """
+
+    def __init__(self, path: Path, resume: tuple[int, int] | None = None):
+        self.path = Path(path)
+        self.energy_rows = []
+        if resume is None:
+            self.rows_written = 0
+            self.file = open(self.path, "w", newline="")
+            self.writer = csv.writer(self.file)
+            self.writer.writerow([f"{c} [{u}]" for c, u in HISTORY_COLUMNS])
+        else:
+            n_bytes, self.rows_written = int(resume[0]), int(resume[1])
+            truncate_history(self.path, n_bytes, self.rows_written)
+            self.file = open(self.path, "a", newline="")
+            self.writer = csv.writer(self.file)
+
+    def write(self, t: float, e: dict, c: dict) -> None:
+        """One row: time ``t`` [s], the energies ``e`` [J] and broken bonds, the crack ``c``."""
+        self.energy_rows.append((t, e["kinetic"], e["strain"], e["external_work"], e["dissipated"]))
+        self.writer.writerow(
+            [
+                t,
+                e["kinetic"],
+                e["strain"],
+                e["external_work"],
+                e["dissipated"],
+                e["broken_bonds"],
+                c["crack_tip_x"] if c["crack_tip_x"] is not None else "",
+                c["crack_tip_y"] if c["crack_tip_y"] is not None else "",
+                c["crack_length"],
+                c["crack_speed"],
+            ]
+        )
+        self.rows_written += 1
+        self.file.flush()  # rows appear as they are computed
+
+    def sync(self) -> int:
+        """Flush and fsync the file; its length [bytes] (what a checkpoint records)."""
+        self.file.flush()
+        os.fsync(self.file.fileno())
+        return os.fstat(self.file.fileno()).st_size
+
+    def close(self) -> None:
+        self.file.close()
+
+
 class Runner:
     """Runs a validated scene into a run folder.
 
@@ -198,6 +253,10 @@ class Runner:
     SIGINT and SIGTERM into a checkpoint and an ``interrupted`` summary (main thread only;
     off by default so that library callers keep Python's KeyboardInterrupt).
     After :meth:`run`, ``signal_received`` is the signal number that stopped it or None.
+
+    :meth:`run` goes through three steps: :meth:`_start` (the run folder, the solver, the crack
+    tracker and the history, fresh or from a checkpoint), :meth:`_loop` (the chunks to t_end) and
+    :meth:`_finish` (the energy-balance gate, the last frame, the final checkpoint, the summary).
     """
 
     def __init__(
@@ -222,17 +281,36 @@ class Runner:
             spec, dt, dt_stable = prepare(scene)
         self.spec, self.dt, self.dt_stable = spec, dt, dt_stable
         self.quiet, self.progress = quiet, progress
-        self.render = render  # callable(runner, frame_index, damage) or None
+        self.render = render  # callable(runner, frame_index, state) or None
         self.arch, self.precision = arch, precision
-        self.render_time = 0.0
         self.checkpoint_every = checkpoint_every
         self.handle_signals = handle_signals
         self.config_sha256 = ckpt.config_sha256(scene)
+        self.adr = scene["time"].get("solver") == "adr"
+        self.t_end = float(scene["time"]["t_end"])
+        mat = spec.material
+        self.energy_floor = float(mat.Gc * mat.thickness * spec.dx)  # fracture energy of one spacing of crack [J]
+        self.n_steps, self.h_steps, self.f_steps, self.c_steps, self.cap = self.schedule()
+        # the state of a run, set by run()
+        self.solver = None  # the Solver
+        self.tracker = None  # the CrackTracker
+        self.history = None  # the History (history.csv)
+        self.signals = None  # the _Signals of the run
+        self.damage_threshold = None
+        self.status, self.message = "ok", ""
+        self.last = {}  # energies and crack of the last history row
+        self.step = 0  # global step index
+        self.frame = 0  # frames written (global)
+        self.render_time = 0.0  # wall time spent rendering, all sessions [s]
+        self.e_initial = None  # kinetic + strain + dissipated energy at t = 0 [J]
+        self.t0 = None  # perf_counter at the start of this session
+        self.wall_before = 0.0  # wall time of the earlier sessions of a resumed run [s]
+        self.compile_prev = None  # compile and first chunk of the first session (resumed runs) [s]
+        self.compile_done = None  # compile and first chunk of this session [s]
+        self.resumed_from = []
         self.signal_received = None
         self.signal_latency_s = None
         self.checkpoint_path = None
-        self.frame = 0
-        self.step = 0
 
     # ------------------------------------------------------------------ schedule
     def schedule(self):
@@ -268,14 +346,18 @@ class Runner:
         """Run to t_end (or from a checkpoint's ``(arrays, meta)``, see
         :func:`cbpd_taichi.checkpoint.read`, to t_end)."""
         with _Signals(self.handle_signals) as sig:
-            self._sig = sig
-            return self._run(resume)
+            self.signals = sig
+            damage = self._start(resume)
+            damage = self._loop(damage)
+            return self._finish(damage)
 
-    def _run(self, resume) -> dict:
+    def _start(self, resume) -> np.ndarray:
+        """The run folder (``config.yaml`` of a fresh run), the solver, the crack tracker and the
+        history, fresh (the row and frame at t = 0 written) or restored from ``resume``; returns
+        the damage of the current state."""
         from .solver import Solver
 
         sc, spec = self.scene, self.spec
-        sig = self._sig
         self.dir.mkdir(parents=True, exist_ok=True)
         if resume is None:
             for stale in (ckpt.NAME, ckpt.NAME + ".tmp"):  # of an earlier run in a --force folder
@@ -286,17 +368,48 @@ class Runner:
                 + "\n"
                 + yaml.safe_dump(ckpt.to_plain(sc), sort_keys=False)
             )
-        t0 = time.perf_counter()
+        self.t0 = time.perf_counter()
+        self.status, self.message, self.last = "ok", "", {}
+        self.wall_before, self.compile_prev, self.compile_done, self.resumed_from = 0.0, None, None, []
         self.solver = solver = Solver(spec, self.dt)
-        adr = sc["time"].get("solver") == "adr"
-        t_end = float(sc["time"]["t_end"])
-        n_steps, h_steps, f_steps, c_steps, cap = self.schedule()
-        an = sc["analysis"]
-        delta = spec.material.delta
-        fam = spec.family
-        rows = fam.rows()
         damage0 = solver.damage()
-        # one crack per pre-crack, from its `to` end along from -> to; crack_origin moves the first
+        self.tracker = self._make_tracker(damage0)
+        (self.dir / "states").mkdir(exist_ok=True)
+        hist_path = self.dir / "history.csv"
+        if resume is None:
+            self.step, self.frame, self.render_time = 0, 0, 0.0
+            self.history = History(hist_path)
+            e0 = solver.energies()
+            self.e_initial = e0["kinetic"] + e0["strain"] + e0["dissipated"]
+            self._record(damage0)
+            if self.f_steps:
+                self._frame(damage0)
+            return damage0
+        arrays, meta = resume
+        try:
+            solver.set_state(ckpt.split(arrays, "solver"))
+        except (KeyError, ValueError) as e:
+            raise ckpt.CheckpointError(
+                f"{self.dir / ckpt.NAME}: the solver state does not fit this scene "
+                f"({type(e).__name__}: {e}); it was not loaded."
+            ) from None
+        self._restore_tracker(self.tracker, ckpt.split(arrays, "tracker"), meta["tracker"])
+        self.step, self.frame = int(meta["step"]), int(meta["frame"])
+        self.render_time = float(meta["render_time_s"])
+        self.wall_before = float(meta["wall_time_s"])
+        self.e_initial = float(meta["e_initial"])
+        self.compile_prev = meta.get("compile_and_first_chunk_s")
+        self.resumed_from = list(meta.get("resumed_from", [])) + [
+            {"step": self.step, "t": solver.t, "reason": meta.get("reason")}
+        ]
+        self.history = History(hist_path, resume=(int(meta["history_bytes"]), int(meta["rows_written"])))
+        return solver.damage()
+
+    def _make_tracker(self, damage0) -> CrackTracker:
+        """The crack tracker: one crack per pre-crack, from its ``to`` end along from -> to;
+        ``analysis.crack_origin`` moves the first (or starts one where there is no pre-crack)."""
+        spec, an = self.spec, self.scene["analysis"]
+        delta = spec.material.delta
         origins = [np.asarray(p1, float) for _, p1 in spec.cracks]
         directions = [np.asarray(p1, float) - np.asarray(p0, float) for p0, p1 in spec.cracks]
         if an.get("crack_origin") is not None:
@@ -307,10 +420,10 @@ class Runner:
         self.damage_threshold = an.get("damage_threshold")
         if self.damage_threshold is None:
             self.damage_threshold = default_damage_threshold(spec.lattice, spec.dx, delta, spec.material.family_rule)
-        tracker = CrackTracker(
+        return CrackTracker(
             spec.x,
-            rows,
-            fam.col,
+            spec.family.rows(),
+            spec.family.col,
             damage0,
             origins=origins,
             directions=directions,
@@ -322,159 +435,102 @@ class Runner:
             init_length=an.get("init_length"),
             branch_gap=an.get("branch_gap"),
         )
-        self.tracker = tracker
-        (self.dir / "states").mkdir(exist_ok=True)
-        hist_path = self.dir / "history.csv"
-        status = "ok"
-        message = ""
-        self.rows_written = 0
-        self.energy_rows = []  # (t, kinetic, strain, external work, dissipated) of this session's rows [s, J]
-        self.wall_before = 0.0
-        self.resumed_from = []
-        compile_prev = None
-        last = {}
-        mat = spec.material
-        energy_floor = float(mat.Gc * mat.thickness * spec.dx)  # fracture energy of one spacing of crack [J]
 
-        if resume is None:
-            self.step, self.frame, self.render_time = 0, 0, 0.0
-            hist_f = open(hist_path, "w", newline="")
-            writer = csv.writer(hist_f)
-            writer.writerow([f"{c} [{u}]" for c, u in HISTORY_COLUMNS])
-            e0 = solver.energies()
-            self.e_initial = e0["kinetic"] + e0["strain"] + e0["dissipated"]
-        else:
-            arrays, meta = resume
-            try:
-                solver.set_state(ckpt.split(arrays, "solver"))
-            except (KeyError, ValueError) as e:
-                raise ckpt.CheckpointError(
-                    f"{self.dir / ckpt.NAME}: the solver state does not fit this scene "
-                    f"({type(e).__name__}: {e}); it was not loaded."
-                ) from None
-            self._restore_tracker(tracker, ckpt.split(arrays, "tracker"), meta["tracker"])
-            self.step, self.frame = int(meta["step"]), int(meta["frame"])
-            self.rows_written = int(meta["rows_written"])
-            self.render_time = float(meta["render_time_s"])
-            self.wall_before = float(meta["wall_time_s"])
-            self.e_initial = float(meta["e_initial"])
-            compile_prev = meta.get("compile_and_first_chunk_s")
-            self.resumed_from = list(meta.get("resumed_from", [])) + [
-                {"step": self.step, "t": solver.t, "reason": meta.get("reason")}
-            ]
-            truncate_history(hist_path, int(meta["history_bytes"]), self.rows_written)
-            hist_f = open(hist_path, "a", newline="")
-            writer = csv.writer(hist_f)
-        self._hist_f = hist_f
+    def _record(self, damage) -> dict:
+        """A history row of the current state (the tracker updated with ``damage``); its energies."""
+        solver = self.solver
+        e = solver.energies()
+        c = self.tracker.update(solver.t, damage)
+        self.last = {**e, **c}
+        self.history.write(solver.t, e, c)
+        return e
 
-        def record(damage):
-            nonlocal last
-            e = solver.energies()
-            self.energy_rows.append((solver.t, e["kinetic"], e["strain"], e["external_work"], e["dissipated"]))
-            c = tracker.update(solver.t, damage)
-            last = {**e, **c}
-            writer.writerow(
-                [
-                    solver.t,
-                    e["kinetic"],
-                    e["strain"],
-                    e["external_work"],
-                    e["dissipated"],
-                    e["broken_bonds"],
-                    c["crack_tip_x"] if c["crack_tip_x"] is not None else "",
-                    c["crack_tip_y"] if c["crack_tip_y"] is not None else "",
-                    c["crack_length"],
-                    c["crack_speed"],
-                ]
-            )
-            self.rows_written += 1
-            hist_f.flush()  # rows appear as they are computed (no fsync: a checkpoint fsyncs)
-            return e
+    def _frame(self, damage) -> None:
+        """Save the state for re-rendering (``states/``) and hand it to the render hook."""
+        state = save_state(self.dir / "states" / f"state_{self.frame:04d}.npz", self.solver, damage)
+        if self.render is not None:
+            t_r = time.perf_counter()
+            self.render(self, self.frame, state)
+            self.render_time += time.perf_counter() - t_r
+        self.frame += 1
 
-        def frame_out(damage):
-            state = save_state(self.dir / "states" / f"state_{self.frame:04d}.npz", solver, damage)
-            if self.render is not None:
-                t_r = time.perf_counter()
-                self.render(self, self.frame, state)
-                self.render_time += time.perf_counter() - t_r
-            self.frame += 1
+    def _save(self, reason: str) -> None:
+        self.checkpoint_path = self.write_checkpoint(reason)
 
-        def save(reason):
-            self.checkpoint_path = self.write_checkpoint(reason, t0, compile_done)
-
-        if resume is None:
-            damage = damage0
-            record(damage)
-            if f_steps:
-                frame_out(damage)
-        else:
-            damage = solver.damage()
-        bar = _progress(self.quiet or not self.progress, t_end)
-        compile_done = None
-        self._compile_prev = compile_prev
-        with bar as pb:
-            task = pb.add_task("run", total=t_end, completed=solver.t) if pb else None
+    def _loop(self, damage) -> np.ndarray:
+        """Chunks to n_steps: history rows with the divergence check, frames, periodic
+        checkpoints and the progress bar. Stops early at a signal (status ``interrupted``) or
+        a divergence (``diverged``, with its message). Returns the damage of the last row/frame."""
+        solver, sig, adr = self.solver, self.signals, self.adr
+        n_steps, h_steps, f_steps, c_steps = self.n_steps, self.h_steps, self.f_steps, self.c_steps
+        with _progress(self.quiet or not self.progress, self.t_end) as pb:
+            task = pb.add_task("run", total=self.t_end, completed=solver.t) if pb else None
             while self.step < n_steps:
                 if sig.signum is not None:
-                    status = "interrupted"
+                    self.status = "interrupted"
                     break
-                k = self.chunk(self.step, n_steps, h_steps, f_steps, c_steps, cap)
+                k = self.chunk(self.step, n_steps, h_steps, f_steps, c_steps, self.cap)
                 if adr:
                     solver.adr_step(k)
                 else:
                     solver.step(k)
                 self.step += k
                 step = self.step
-                if compile_done is None:
-                    compile_done = time.perf_counter() - t0
+                if self.compile_done is None:
+                    self.compile_done = time.perf_counter() - self.t0
                 at_hist = step % h_steps == 0 or step == n_steps
                 at_frame = f_steps and (step % f_steps == 0 or step == n_steps)
                 if at_hist or at_frame:
                     damage = solver.damage()
                 if at_hist:
-                    e = record(damage)
-                    why = self.divergence(e, damage, adr, energy_floor)
+                    e = self._record(damage)
+                    why = self.divergence(e, damage, adr, self.energy_floor)
                     if why:
-                        status = "diverged"
-                        message = self.divergence_message(why)
+                        self.status = "diverged"
+                        self.message = self.divergence_message(why)
                         break
                 if at_frame:
-                    frame_out(damage)
+                    self._frame(damage)
                 if c_steps and step % c_steps == 0 and step < n_steps:
-                    save("periodic")
+                    self._save("periodic")
                 if pb:
-                    el = time.perf_counter() - t0
+                    el = time.perf_counter() - self.t0
                     tl = f"t = {solver.t:9.1f} s (ADR)" if adr else f"t = {solver.t * 1e6:9.2f} us"
                     pb.update(
                         task, completed=solver.t, description=f"{tl}  {solver.n_steps / max(el, 1e-9):7.0f} steps/s"
                     )
-        if status == "ok" and not adr:
+        return damage
+
+    def _finish(self, damage) -> dict:
+        """The energy-balance gate of a completed run, the last frame, the checkpoint of an
+        interrupted or diverged run, and ``summary.json``; returns the summary."""
+        solver, sig, adr = self.solver, self.signals, self.adr
+        if self.status == "ok" and not adr:
             err = balance_error(solver.energies())
-            tol = float(an.get("energy_tolerance", ENERGY_TOLERANCE))
+            tol = float(self.scene["analysis"].get("energy_tolerance", ENERGY_TOLERANCE))
             if err is None or err > tol:
-                status = "energy_error"
-                message = self.energy_error_message(err, tol)
-        if status in ("ok", "energy_error") and f_steps and (self.frame == 0 or self.step % f_steps != 0):
-            frame_out(damage)  # the last state is always saved (and rendered)
+                self.status = "energy_error"
+                self.message = self.energy_error_message(err, tol)
+        status = self.status
+        if status in ("ok", "energy_error") and self.f_steps and (self.frame == 0 or self.step % self.f_steps != 0):
+            self._frame(damage)  # the last state is always saved (and rendered)
         if status == "interrupted":
             self.signal_received = sig.signum
             name = signal.Signals(sig.signum).name
-            save("interrupted")
+            self._save("interrupted")
             self.signal_latency_s = time.perf_counter() - sig.received_at
-            message = (
-                f"interrupted by {name} at t = {solver.t:.6g} s (step {self.step} of {n_steps}); "
+            self.message = (
+                f"interrupted by {name} at t = {solver.t:.6g} s (step {self.step} of {self.n_steps}); "
                 f"the state is in {self.checkpoint_path}. Resume with: {resume_command(self.dir)}"
             )
         elif status == "diverged":
-            save("diverged")
-            message += f" The diverged state is in {self.checkpoint_path} (for inspection; it cannot be resumed)."
-        hist_f.close()
-        wall = self.wall_before + time.perf_counter() - t0
-        summary = self.summarise(
-            status, wall, tracker, damage, last, adr, compile_prev if compile_prev is not None else compile_done
-        )
-        if message:
-            summary["message"] = message
+            self._save("diverged")
+            self.message += f" The diverged state is in {self.checkpoint_path} (for inspection; it cannot be resumed)."
+        self.history.close()
+        wall = self.wall_before + time.perf_counter() - self.t0
+        summary = self.summarise(status, wall, self.tracker, damage, self.last, adr, self._compile_s())
+        if self.message:
+            summary["message"] = self.message
         if status in ("interrupted", "diverged"):
             summary["checkpoint"] = ckpt.NAME
         if status == "interrupted":
@@ -485,6 +541,10 @@ class Runner:
             summary["resumed_from"] = self.resumed_from
         write_json_atomic(self.dir / "summary.json", summary)
         return summary
+
+    def _compile_s(self):
+        """Compile and first chunk [s]: of the first session of a resumed run, else of this one."""
+        return self.compile_prev if self.compile_prev is not None else self.compile_done
 
     # ------------------------------------------------------------------ divergence
     def divergence(self, e, damage, adr, energy_floor) -> str | None:
@@ -549,7 +609,7 @@ class Runner:
         """Why a completed run's energy balance does not close: the likely causes, read from
         the history rows, most likely first."""
         mat = self.spec.material
-        rows = np.array(self.energy_rows) if self.energy_rows else np.zeros((0, 5))
+        rows = np.array(self.history.energy_rows) if self.history.energy_rows else np.zeros((0, 5))
         causes = []
         # (a parallel sum reorders: a decrease below 1e-9 of the largest value is round-off)
         if len(rows) and (rows[:, 2].min() < 0 or np.any(np.diff(rows[:, 4]) < -1e-9 * np.abs(rows[:, 4]).max())):
@@ -579,12 +639,9 @@ class Runner:
         )
 
     # ------------------------------------------------------------------ checkpoints
-    def write_checkpoint(self, reason: str, t0: float, compile_done) -> Path:
+    def write_checkpoint(self, reason: str) -> Path:
         """Write RUN_DIR/checkpoint.npz of the current step (see :mod:`cbpd_taichi.checkpoint`)."""
-        hf = self._hist_f
-        hf.flush()
-        os.fsync(hf.fileno())
-        hist_bytes = os.fstat(hf.fileno()).st_size
+        hist_bytes = self.history.sync()
         arrays = {f"solver.{k}": v for k, v in self.solver.get_state().items()}
         tr_arrays, tr_meta = self.tracker.get_state()
         arrays.update({f"tracker.{k}": v for k, v in tr_arrays.items()})
@@ -597,11 +654,11 @@ class Runner:
             "versions": versions(),
             "step": self.step,
             "frame": self.frame,
-            "rows_written": self.rows_written,
+            "rows_written": self.history.rows_written,
             "history_bytes": hist_bytes,
             "render_time_s": self.render_time,
-            "wall_time_s": self.wall_before + time.perf_counter() - t0,
-            "compile_and_first_chunk_s": self._compile_prev if self._compile_prev is not None else compile_done,
+            "wall_time_s": self.wall_before + time.perf_counter() - self.t0,
+            "compile_and_first_chunk_s": self._compile_s(),
             "e_initial": self.e_initial,
             "checkpoint_every": self.checkpoint_every,
             "resumed_from": self.resumed_from,
