@@ -7,6 +7,7 @@ Importing this package never starts a Taichi backend: call :func:`init` first
 __version__ = "0.1.0"
 
 from .constants import ARCHS, PRECISIONS
+from .errors import InputError  # noqa: F401  (the base of every bad-input error)
 
 
 def init(arch: str = "cpu", precision: str = "f64", **kwargs):
