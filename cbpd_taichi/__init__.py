@@ -6,8 +6,8 @@ Importing this package never starts a Taichi backend: call :func:`init` first
 
 __version__ = "0.1.0"
 
-ARCHS = ("cpu", "gpu", "cuda", "vulkan")
-PRECISIONS = ("f64", "f32")
+from .constants import ARCHS, PRECISIONS
+from .errors import InputError  # noqa: F401  (the base of every bad-input error)
 
 
 def init(arch: str = "cpu", precision: str = "f64", **kwargs):

@@ -6,6 +6,20 @@ import argparse
 import json
 import sys
 
+from .constants import (
+    ARCHS,
+    CALIBRATIONS,
+    FAMILY_RULES,
+    FIELDS,
+    LATTICES,
+    MODELS,
+    PAIR_TERMS,
+    PLANES,
+    PRECISIONS,
+    RENDERERS,
+)
+from .errors import InputError, report_input_error
+
 
 def _calibrate(args) -> int:
     from .material import Material, MaterialError
@@ -129,38 +143,10 @@ def _bench(args) -> int:
 
 
 def _load_scene(args):
-    """Resolve, override and validate a scene; exit status 2 with the message on error."""
-    import yaml
+    """``(file, validated scene)`` of the scene argument with its ``--set`` and ``--t-end``."""
+    from . import registry
 
-    from . import registry, schema
-
-    path = registry.resolve(args.scene)
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as e:
-        raise schema.SceneFileError(
-            path, "(yaml)", f"not valid YAML: {e}", "fix the syntax at the line shown."
-        ) from None
-    if not isinstance(raw, dict):
-        raise schema.SceneFileError(
-            path, "(top level)", "the file is not a YAML mapping", "start from an example in scenes/."
-        )
-    sets = list(args.set or [])
-    if args.t_end is not None:
-        sets.append(f"time.t_end={args.t_end}")
-    raw = schema.apply_overrides(raw, sets, path)
-    return path, schema.validate(raw, f"{path}" + (" (with --set overrides)" if sets else ""))
-
-
-def report_input_error(e, path) -> int:
-    """Print a bad-input error (file, key, fix) on stderr; the exit status 2."""
-    from .schema import SceneFileError
-
-    if isinstance(e, SceneFileError) or not hasattr(e, "key"):
-        print(f"error: {e}", file=sys.stderr)
-    else:
-        print(f"error: {path}: {e.key or '(scene)'}: {e}", file=sys.stderr)
-    return 2
+    return registry.load(args.scene, args.set or (), t_end=args.t_end)
 
 
 def _remove_if_empty(d):
@@ -172,16 +158,13 @@ def _remove_if_empty(d):
 
 def _scene(args) -> int:
     from . import init, run
-    from .material import MaterialError
-    from .model import SceneError
-    from .schema import SceneFileError
 
     path = args.scene
     try:
         path, scene = _load_scene(args)
         spec, dt, dt_stable = run.prepare(scene)
         run_dir = run.make_run_dir(args.out, scene["name"], args.force)
-    except (SceneFileError, run.RunError, SceneError, MaterialError) as e:
+    except InputError as e:
         return report_input_error(e, path)
     try:
         init(args.arch, args.precision)
@@ -250,12 +233,8 @@ def _resume(args) -> int:
     """Continue an interrupted run from RUN_DIR/checkpoint.npz to t_end."""
     from pathlib import Path
 
-    import yaml
-
     from . import checkpoint as ckpt
     from . import init, run, schema
-    from .material import MaterialError
-    from .model import SceneError
 
     run_dir = Path(args.run_dir)
     cfg = run_dir / "config.yaml"
@@ -267,12 +246,7 @@ def _resume(args) -> int:
         )
         return 2
     try:
-        raw = yaml.safe_load(cfg.read_text())
-    except yaml.YAMLError as e:
-        print(f"error: {cfg}: not valid YAML: {e}", file=sys.stderr)
-        return 2
-    try:
-        scene = schema.validate(raw, cfg)
+        scene = schema.load(cfg)
         arrays, meta = ckpt.read(cp, scene=scene)
         if meta.get("reason") == "diverged":
             raise ckpt.CheckpointError(
@@ -297,12 +271,11 @@ def _resume(args) -> int:
                 f"from the dt = {dt!r} s of {cfg}; refusing to load it."
             )
         run.check_history(run_dir / "history.csv", int(meta["history_bytes"]), int(meta["rows_written"]))
-    except (ckpt.CheckpointError, schema.SceneFileError, run.RunError) as e:
+    except ckpt.CheckpointError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    except (SceneError, MaterialError) as e:
-        print(f"error: {cfg}: {getattr(e, 'key', None) or '(scene)'}: {e}", file=sys.stderr)
-        return 2
+    except InputError as e:
+        return report_input_error(e, cfg)
     arch = args.arch or meta["arch"]
     precision = meta["precision"]
     every = meta.get("checkpoint_every")
@@ -400,11 +373,9 @@ def _render(args) -> int:
     """Re-render a run folder's saved states with other fields or settings."""
     from pathlib import Path
 
-    import yaml
-
     from . import init, schema
     from .frames import FrameWriter, load_states
-    from .model import build_specimen
+    from .specimen import build_specimen
 
     run_dir = Path(args.run_dir)
     cfg = run_dir / "config.yaml"
@@ -415,7 +386,7 @@ def _render(args) -> int:
             file=sys.stderr,
         )
         return 2
-    scene = schema.validate(yaml.safe_load(cfg.read_text()), cfg)
+    scene = schema.load(cfg)
     states = load_states(run_dir)
     if not states:
         print(f"error: {run_dir}/states: no saved states to render", file=sys.stderr)
@@ -472,15 +443,15 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--dx", type=float, required=True, help="lattice spacing [m]")
     c.add_argument("--m", type=float, default=3.0, help="horizon in spacings, delta = m dx")
     c.add_argument("--h", type=float, default=None, help="thickness [m] (default dx)")
-    c.add_argument("--lattice", choices=["square", "hex"], default="square")
-    c.add_argument("--family", choices=["partial_area", "lt", "le"], default="partial_area")
-    c.add_argument("--plane", choices=["strain", "stress"], default="strain")
-    c.add_argument("--calibration", choices=["lattice", "continuum"], default="lattice")
-    c.add_argument("--model", choices=["cbpd", "bond_based"], default="cbpd")
+    c.add_argument("--lattice", choices=LATTICES, default=LATTICES[0])
+    c.add_argument("--family", choices=FAMILY_RULES, default=FAMILY_RULES[0])
+    c.add_argument("--plane", choices=PLANES, default=PLANES[0])
+    c.add_argument("--calibration", choices=CALIBRATIONS, default=CALIBRATIONS[0])
+    c.add_argument("--model", choices=MODELS, default=MODELS[0])
     c.add_argument(
         "--pair-term",
-        choices=["auto", "rotation"],
-        default="auto",
+        choices=PAIR_TERMS,
+        default=PAIR_TERMS[0],
         help="bond-pair term: auto (rotation form where k_t >= 0, stretch form where k_t < 0, "
         "stable for every nu) or the paper's rotation form",
     )
@@ -490,8 +461,8 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("scene", help="run a registered scene or a YAML file into a run folder")
     s.add_argument("scene", help="scene name (see `list`) or path to a YAML file")
     s.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a scene value (repeatable)")
-    s.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
-    s.add_argument("--precision", default="f64", choices=["f64", "f32"])
+    s.add_argument("--arch", default=ARCHS[0], choices=ARCHS)
+    s.add_argument("--precision", default=PRECISIONS[0], choices=PRECISIONS)
     s.add_argument("--out", default=None, help="run folder (default out/<scene>-<timestamp>)")
     s.add_argument("--force", action="store_true", help="allow a non-empty --out folder")
     s.add_argument("--t-end", type=float, default=None, help="simulated end time [s] (overrides time.t_end)")
@@ -499,8 +470,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--vtu", action="store_true", help="also write vtu/state_NNNN.vtu for ParaView (needs meshio)")
     s.add_argument(
         "--renderer",
-        default="auto",
-        choices=["auto", "ggui", "raster"],
+        default=RENDERERS[0],
+        choices=RENDERERS,
         help="frame renderer: GGUI offscreen (needs Vulkan) or the pure-Taichi rasteriser",
     )
     s.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
@@ -529,12 +500,12 @@ def build_parser() -> argparse.ArgumentParser:
     rs.add_argument(
         "--arch",
         default=None,
-        choices=["cpu", "gpu", "cuda", "vulkan"],
+        choices=ARCHS,
         help="back end (default: the checkpoint's); the precision is always the checkpoint's",
     )
     rs.add_argument("--no-render", action="store_true", help="write no frames or GIF")
     rs.add_argument("--vtu", action="store_true", help="also write VTU files (needs meshio)")
-    rs.add_argument("--renderer", default="auto", choices=["auto", "ggui", "raster"])
+    rs.add_argument("--renderer", default=RENDERERS[0], choices=RENDERERS)
     rs.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
     rs.set_defaults(func=_resume)
 
@@ -543,13 +514,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--field",
         action="append",
-        choices=["damage", "energy", "displacement", "ux", "uy", "velocity"],
+        choices=FIELDS,
         help="field(s) to draw (default: the scene's output.fields)",
     )
     r.add_argument("--magnification", type=float, default=None, help="displacement magnification")
-    r.add_argument("--renderer", default="auto", choices=["auto", "ggui", "raster"])
+    r.add_argument("--renderer", default=RENDERERS[0], choices=RENDERERS)
     r.add_argument("--size", default=None, help="image size WxH in pixels")
-    r.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    r.add_argument("--arch", default=ARCHS[0], choices=ARCHS)
     r.add_argument("--out", default=None, help="output folder (default RUN_DIR/render)")
     r.add_argument("--force", action="store_true")
     r.add_argument("--vtu", action="store_true", help="also write VTU files for ParaView (needs meshio)")
@@ -568,9 +539,9 @@ def build_parser() -> argparse.ArgumentParser:
     ls.set_defaults(func=_list)
 
     b = sub.add_parser("bench", help="time one step of the O(N), Algorithm-1 and bond-based kernels")
-    b.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    b.add_argument("--arch", default=ARCHS[0], choices=ARCHS)
     b.add_argument(
-        "--precision", default=None, choices=["f64", "f32"], help="real precision (default f64; with --all: both)"
+        "--precision", default=None, choices=PRECISIONS, help="real precision (default f64; with --all: both)"
     )
     b.add_argument(
         "--steps",
@@ -599,11 +570,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from .schema import SceneFileError
-
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except SceneFileError as e:
+    except InputError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

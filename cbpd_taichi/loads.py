@@ -12,7 +12,7 @@ centre. Per group g: ``gtype`` the time function (``TIME_FUNCTIONS``: 0 constant
 import numpy as np
 import taichi as ti
 
-from .model import TIME_FUNCTIONS, Specimen
+from .specimen import TIME_FUNCTIONS, Specimen
 
 
 @ti.data_oriented

@@ -249,10 +249,10 @@ def read_crack_record(run_dir) -> dict | None:
 
 def reference_positions(run_dir) -> np.ndarray | None:
     """The reference positions [m] rebuilt from ``config.yaml`` (the lattice fill of the
-    geometry, as :func:`cbpd_taichi.model.build_specimen` does it, without the families);
+    geometry, as :func:`cbpd_taichi.specimen.build_specimen` does it, without the families);
     None if that fails or its count differs from summary.json's ``n_particles``."""
     from . import lattice as lat
-    from .model import make_geometry
+    from .specimen import make_geometry
 
     sc = _read_config(run_dir)
     try:

@@ -17,16 +17,35 @@ from pathlib import Path
 
 import yaml
 
+from .constants import (  # noqa: F401  (FIELDS importable from here as before)
+    BOND_ENERGIES,
+    CALIBRATIONS,
+    CRITICAL_ENERGIES,
+    DEFAULT_FIELDS,
+    DEFAULT_FRAMES,
+    DEFAULT_MAGNIFICATION,
+    FAMILY_RULES,
+    FIELDS,
+    FRAGMENT_DAMAGE,
+    LATTICES,
+    MIN_FRAGMENT,
+    MODELS,
+    PAIR_TERMS,
+    PLANES,
+    TIME_SOLVERS,
+)
+from .errors import InputError
 
-class SceneFileError(ValueError):
-    """A scene that fails validation: ``file``, ``key`` (dotted path), ``fix``."""
+
+class SceneFileError(InputError):
+    """A scene that fails validation: ``file``, ``key`` (dotted path), ``problem``, ``fix``."""
 
     def __init__(self, file, key: str, problem: str, fix: str = ""):
-        self.file, self.key, self.problem, self.fix = str(file), key, problem, fix
-        msg = f"{self.file}: {key}: {problem}"
+        msg = f"{file}: {key}: {problem}"
         if fix:
             msg += f" Fix: {fix}"
-        super().__init__(msg)
+        super().__init__(msg, key, file=file, fix=fix)
+        self.problem = problem
 
 
 # --------------------------------------------------------------------------- units
@@ -329,7 +348,6 @@ BC = Tagged(
         "no_fail": Dict({"region": REGION}, required=("region",)),
     }
 )
-FIELDS = ("damage", "energy", "displacement", "ux", "uy", "velocity")
 
 SCENE = Dict(
     {
@@ -343,41 +361,41 @@ SCENE = Dict(
             required=("shapes",),
         ),
         "lattice": Dict(
-            {"type": Str(("square", "hex")), "dx": POS_M, "angle": Num("deg"), "origin": POINT},
+            {"type": Str(LATTICES), "dx": POS_M, "angle": Num("deg"), "origin": POINT},
             required=("dx",),
-            defaults={"type": "square", "angle": 0.0},
+            defaults={"type": LATTICES[0], "angle": 0.0},
         ),
         "horizon": Dict(
-            {"m": Num(ge=1.0, le=12.0), "delta": POS_M, "family": Str(("partial_area", "lt", "le"))},
+            {"m": Num(ge=1.0, le=12.0), "delta": POS_M, "family": Str(FAMILY_RULES)},
             one_of=(("m", "delta"),),
-            defaults={"family": "partial_area"},
+            defaults={"family": FAMILY_RULES[0]},
         ),
         "material": Dict(
             {
-                "model": Str(("cbpd", "bond_based")),
+                "model": Str(MODELS),
                 "E": Num("Pa", gt=0),
                 "nu": Num(gt=-1.0, lt=0.5),
                 "rho": Num("kg/m^3", gt=0),
                 "G_c": Num("J/m^2", gt=0),
                 "K_Ic": Num("Pa m^0.5", gt=0),
-                "plane": Str(("strain", "stress")),
+                "plane": Str(PLANES),
                 "thickness": POS_M,
-                "calibration": Str(("lattice", "continuum")),
-                "critical_energy": Str(("corrected", "paper_eq41")),
+                "calibration": Str(CALIBRATIONS),
+                "critical_energy": Str(CRITICAL_ENERGIES),
                 "tension_only": Bool(),
-                "pair_term": Str(("auto", "rotation")),
-                "bond_energy": Str(("released", "eq39")),
+                "pair_term": Str(PAIR_TERMS),
+                "bond_energy": Str(BOND_ENERGIES),
             },
             required=("E", "rho", "thickness"),
             one_of=(("G_c", "K_Ic"),),
             defaults={
-                "model": "cbpd",
-                "plane": "strain",
-                "calibration": "lattice",
-                "critical_energy": "corrected",
+                "model": MODELS[0],
+                "plane": PLANES[0],
+                "calibration": CALIBRATIONS[0],
+                "critical_energy": CRITICAL_ENERGIES[0],
                 "tension_only": False,
-                "pair_term": "auto",
-                "bond_energy": "released",
+                "pair_term": PAIR_TERMS[0],
+                "bond_energy": BOND_ENERGIES[0],
             },
         ),
         "boundary": ListOf(BC),
@@ -387,11 +405,11 @@ SCENE = Dict(
                 "dt": Num("s", gt=0),
                 "safety": Num(gt=0, le=1),
                 "allow_unstable_dt": Bool(),
-                "solver": Str(("explicit", "adr")),
+                "solver": Str(TIME_SOLVERS),
                 "adr_steps": Num(integer=True, gt=0),
             },
             required=("t_end",),
-            defaults={"solver": "explicit"},
+            defaults={"solver": TIME_SOLVERS[0]},
         ),
         "output": Dict(
             {
@@ -401,7 +419,7 @@ SCENE = Dict(
                 "fields": ListOf(Str(FIELDS)),
                 "magnification": Num(gt=0),
             },
-            defaults={"frames": 20, "fields": ["damage"], "magnification": 1.0},
+            defaults={"frames": DEFAULT_FRAMES, "fields": list(DEFAULT_FIELDS), "magnification": DEFAULT_MAGNIFICATION},
         ),
         "analysis": Dict(
             {
@@ -414,7 +432,7 @@ SCENE = Dict(
                 "fragment_damage": Num(gt=0, le=1),
                 "energy_tolerance": Num(gt=0, le=1),
             },
-            defaults={"min_fragment": 20, "fragment_damage": 0.5},
+            defaults={"min_fragment": MIN_FRAGMENT, "fragment_damage": FRAGMENT_DAMAGE},
         ),
         "reference": FreeDict(Num()),
     },
@@ -423,7 +441,9 @@ SCENE = Dict(
 )
 
 
-class _Ctx:
+class Context:
+    """Where a value being checked comes from: ``fail`` raises SceneFileError naming ``file``."""
+
     def __init__(self, file):
         self.file = file
 
@@ -433,7 +453,7 @@ class _Ctx:
 
 def validate(raw: dict, file="<scene>") -> dict:
     """The validated, fully resolved scene (defaults filled in, units converted)."""
-    ctx = _Ctx(file)
+    ctx = Context(file)
     if not isinstance(raw, dict):
         ctx.fail("(top level)", "the file is not a YAML mapping", "start from an example in scenes/.")
     scene = SCENE.check(raw, "", ctx)
@@ -452,13 +472,14 @@ def validate(raw: dict, file="<scene>") -> dict:
     if "dt" in t and "safety" in t:
         ctx.fail("time.safety", "give time.dt or time.safety, not both.", "remove one of them.")
     out = scene["output"]
-    if "frame_every" in out and out.get("frames") not in (None, 0, 20):
+    if "frame_every" in out and out.get("frames") not in (None, 0, DEFAULT_FRAMES):
         ctx.fail("output.frames", "give output.frames or output.frame_every, not both.", "remove one of them.")
     return scene
 
 
-def load(path) -> dict:
-    """Read and validate a scene file."""
+def read_raw(path) -> dict:
+    """The raw mapping of a YAML scene file (not yet validated); SceneFileError naming the
+    file when it cannot be read, is not valid YAML or is not a mapping."""
     path = Path(path)
     try:
         text = path.read_text()
@@ -468,7 +489,26 @@ def load(path) -> dict:
         raw = yaml.safe_load(text)
     except yaml.YAMLError as e:
         raise SceneFileError(path, "(yaml)", f"not valid YAML: {e}", "fix the syntax at the line shown.") from None
-    return validate(raw, path)
+    if not isinstance(raw, dict):
+        raise SceneFileError(path, "(top level)", "the file is not a YAML mapping", "start from an example in scenes/.")
+    return raw
+
+
+def load(path, overrides=(), label=None) -> dict:
+    """The validated scene of a YAML file, with ``--set``-style ``overrides`` (``key.path=value``,
+    see :func:`apply_overrides`) applied first: the one scene loader (the CLI, the viewer, sweeps
+    and the registry read scenes through it).
+
+    Errors are :class:`SceneFileError` naming ``label`` (default: the path, and for validation
+    with overrides "PATH (with --set overrides)"), the key and the fix."""
+    path = Path(path)
+    overrides = list(overrides)
+    raw = read_raw(path)
+    if overrides:
+        raw = apply_overrides(raw, overrides, path if label is None else label)
+    if label is None:
+        label = f"{path} (with --set overrides)" if overrides else path
+    return validate(raw, label)
 
 
 def apply_overrides(raw: dict, sets: list[str], file="<scene>") -> dict:

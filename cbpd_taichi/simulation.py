@@ -14,15 +14,13 @@ from __future__ import annotations
 import math
 import warnings
 
-from .model import SceneError, Specimen, build_specimen
+from .constants import ADR_STEPS
 from .solver import Solver
+from .specimen import SceneError, Specimen, build_specimen
 
 
 class TimeStepError(SceneError):
     pass
-
-
-ADR_STEPS = 1000  # time.adr_steps: fictitious steps of an ADR scene from t = 0 to t_end
 
 
 def is_adr(scene: dict | None) -> bool:

@@ -1,7 +1,7 @@
 """The Taichi solver: fields and the time step as an ordered list of kernels.
 
 Reference data (positions, volumes, CSR families, weights) are allocated once
-from a :class:`~cbpd_taichi.model.Specimen`; the changing state is the
+from a :class:`~cbpd_taichi.specimen.Specimen`; the changing state is the
 displacement, velocity, acceleration, bond status and the per-particle sums of
 the bond-pair term. ``ti.init`` must have been called (see
 :func:`cbpd_taichi.init`); the precision of every real field is Taichi's
@@ -52,8 +52,8 @@ import taichi as ti
 from . import models
 from .adr import ADR
 from .loads import Loads
-from .model import Specimen
 from .observables import Observables
+from .specimen import Specimen
 
 
 def _spirv_arch() -> bool:

@@ -54,6 +54,8 @@ from pathlib import Path
 
 import yaml
 
+from .constants import ARCHS, PRECISIONS
+from .errors import InputError
 from .schema import SceneFileError
 
 SWEEP_KEYS = ("name", "description", "scene", "base", "runs", "grid", "quick", "report")
@@ -363,36 +365,19 @@ def load_sweep(path, *, quick: bool = False, extra=()) -> Sweep:
 
 
 # ------------------------------------------------------------------------------------------ validation
-def load_scene(scene_path, overrides, file_label=None):
-    """The validated scene of ``scene_path`` with ``overrides`` applied (raises SceneFileError)."""
-    from . import schema
-
-    scene_path = Path(scene_path)
-    label = file_label or str(scene_path)
-    try:
-        raw = yaml.safe_load(scene_path.read_text())
-    except yaml.YAMLError as e:
-        raise SceneFileError(
-            scene_path, "(yaml)", f"not valid YAML: {e}", "fix the syntax at the line shown."
-        ) from None
-    raw = schema.apply_overrides(raw, list(overrides), label)
-    return schema.validate(raw, label)
-
-
 def _check_run(sweep: Sweep, run: SweepRun):
     """(scene, spec, dt, dt_stable) of one run, or raise SweepFileError naming the run."""
     from . import run as run_mod
-    from .material import MaterialError
-    from .model import SceneError
+    from . import schema
 
     where = f"{sweep.file}: run '{run.label}'"
     try:
-        scene = load_scene(sweep.scene_path, run.overrides, f"{where} ({sweep.scene_path.name} with overrides)")
+        scene = schema.load(sweep.scene_path, run.overrides, f"{where} ({sweep.scene_path.name} with overrides)")
         spec, dt, dt_stable = run_mod.prepare(scene)
     except SceneFileError as e:
         raise SweepFileError(where, e.key, e.problem + _culprit(run, e.key), e.fix) from None
-    except (SceneError, MaterialError) as e:
-        key = getattr(e, "key", None) or "(scene)"
+    except InputError as e:  # SceneError, MaterialError, TimeStepError: the scene's values
+        key = e.key or "(scene)"
         raise SweepFileError(
             where, key, str(e) + _culprit(run, key), "change this run's override (or the base scene)."
         ) from None
@@ -470,8 +455,9 @@ def run_one(scene_path, overrides, run_dir, arch="cpu", *, precision="f64", thre
     prepares the specimen, initialises Taichi (once per process) and runs quietly without rendering."""
     os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "false")
     from . import run as run_mod
+    from . import schema
 
-    scene = load_scene(scene_path, overrides, f"{scene_path} (with {len(overrides)} overrides)")
+    scene = schema.load(scene_path, overrides, f"{scene_path} (with {len(overrides)} overrides)")
     spec, dt, dt_stable = run_mod.prepare(scene)
     _ensure_taichi(arch, precision, threads)
     r = run_mod.Runner(
@@ -642,7 +628,9 @@ def _prepare_out(out_dir: Path, sweep: Sweep):
     out_dir.mkdir(parents=True, exist_ok=True)
 
 
-def _record(out_dir, sweep, info):
+def record(out_dir, sweep, info):
+    """Write ``out_dir/sweep.yaml``: the sweep as run (its runs' overrides and references, and
+    ``info`` per label from :func:`validate_runs`)."""
     doc = {
         "name": sweep.name,
         "file": str(sweep.file),
@@ -657,9 +645,6 @@ def _record(out_dir, sweep, info):
     (out_dir / "sweep.yaml").write_text(
         "# the sweep as run, written by cbpd_taichi.sweep\n" + yaml.safe_dump(doc, sort_keys=False)
     )
-
-
-record = _record  # public name (tools/paper/report.py writes sweep.yaml for copied runs with it)
 
 
 def run_sweep(
@@ -749,7 +734,7 @@ def run_sweeps(
         _check_out(od, sw, force)
     for (sw, od), info in zip(items, infos, strict=True):
         _prepare_out(od, sw)
-        _record(od, sw, info)
+        record(od, sw, info)
     jobs = []  # (cost, sweep index, label, scene path, overrides, run dir)
     for k, ((sw, od), info) in enumerate(zip(items, infos, strict=True)):
         for r in sw.runs:
@@ -905,8 +890,8 @@ def add_parser(subparsers):
     s.add_argument("--force", action="store_true", help="allow a non-empty --out (its run folders are replaced)")
     s.add_argument("--quick", action="store_true", help="apply the sweep file's quick: overrides (a smoke test)")
     s.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override for every run (repeatable)")
-    s.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
-    s.add_argument("--precision", default="f64", choices=["f64", "f32"])
+    s.add_argument("--arch", default=ARCHS[0], choices=ARCHS)
+    s.add_argument("--precision", default=PRECISIONS[0], choices=PRECISIONS)
     s.add_argument("--threads", type=int, default=None, help="CPU threads per worker (default cores / workers)")
     s.add_argument(
         "--max-runs-per-worker",
@@ -941,7 +926,7 @@ def main_sweep(args) -> int:
             threads=getattr(args, "threads", None),
             max_runs_per_worker=getattr(args, "max_runs_per_worker", None),
         )
-    except SceneFileError as e:
+    except InputError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     rows = read_csv(path)

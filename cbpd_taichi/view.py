@@ -44,7 +44,9 @@ from pathlib import Path
 
 import numpy as np
 
-FIELD_ORDER = ("damage", "energy", "displacement", "ux", "uy", "velocity")
+from .constants import ARCHS, FIELDS
+
+FIELD_ORDER = FIELDS  # the f key cycles through them in this order
 MAGNIFICATIONS = (1, 10, 100, 1000)
 HUD_PX = 96  # pixels reserved at the top of the window for the heads-up sub-window
 BACKGROUND = (1.0, 1.0, 1.0)
@@ -299,7 +301,7 @@ class Viewer:
     def restart(self):
         self.solver.reset_state()
         if self.adr:  # adr_step sets up its fictitious masses on first use; redo it after a reset
-            self.solver._adr_ready = False
+            self.solver.adr.reset()
         self.status = "ok"
         self._broken = self._broken0 = self.solver.energies()["broken_bonds"]
         self._rates.clear()
@@ -368,7 +370,7 @@ class Viewer:
         """Draw the particles into a GGUI canvas (state is re-read only when it changed)."""
         import taichi as ti
 
-        from .render import _quiet_taichi
+        from .render import quiet_taichi
 
         if self._gpos is None:
             n = max(self.spec.n, 1)
@@ -380,7 +382,7 @@ class Viewer:
             self._gcol.from_numpy(col)
             self._dirty = False
         canvas.set_background_color(BACKGROUND)
-        with _quiet_taichi():
+        with quiet_taichi():
             canvas.circles(self._gpos, radius=self.radius_px / self.size[1], per_vertex_color=self._gcol)
 
     def draw_hud(self, gui):
@@ -475,12 +477,12 @@ def default_window_size(x: np.ndarray, width: int = 1024) -> tuple[int, int]:
 
 def main_view(args) -> int:
     """``view`` command: returns the exit status (0 ok, 2 bad input or no display)."""
-    from .cli import _load_scene
-    from .schema import SceneFileError
+    from . import registry
+    from .errors import InputError, report_input_error
 
     try:
-        path, scene = _load_scene(args)
-    except SceneFileError as e:
+        path, scene = registry.load(args.scene, getattr(args, "set", None) or (), t_end=getattr(args, "t_end", None))
+    except InputError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     ok, reason = display_available()
@@ -498,24 +500,20 @@ def main_view(args) -> int:
         return 2
 
     from . import init, run
-    from .material import MaterialError
-    from .model import SceneError
 
     try:
         spec, dt, dt_stable = run.prepare(scene)
-    except (SceneFileError, run.RunError, SceneError, MaterialError) as e:
-        from .cli import report_input_error
-
+    except InputError as e:
         return report_input_error(e, path)
     size = size or default_window_size(spec.x)
     init(getattr(args, "arch", None) or "cpu", "f64")
     import taichi as ti
 
-    from .render import _quiet_taichi
+    from .render import quiet_taichi
     from .solver import Solver
 
     try:
-        with _quiet_taichi():
+        with quiet_taichi():
             window = ti.ui.Window(f"cbpd_taichi — {scene['name']}", size, show_window=True, vsync=True)
     except Exception as exc:  # no Vulkan, no GGUI in this build, display refused ...
         print(headless_message(args, f"{type(exc).__name__}: {exc}"), file=sys.stderr)
@@ -555,7 +553,7 @@ def add_parser(subparsers):
     )
     v.add_argument("scene", help="scene name (see `list`) or path to a YAML file")
     v.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a scene value (repeatable)")
-    v.add_argument("--arch", default="cpu", choices=["cpu", "gpu", "cuda", "vulkan"])
+    v.add_argument("--arch", default=ARCHS[0], choices=ARCHS)
     v.add_argument("--t-end", type=float, default=None, help="simulated end time [s] (overrides time.t_end)")
     v.add_argument(
         "--steps-per-frame",

@@ -9,9 +9,9 @@ import taichi as ti
 from helpers import fd_forces, scene
 
 from cbpd_taichi import models
-from cbpd_taichi.model import build_specimen
 from cbpd_taichi.models import bonds
 from cbpd_taichi.solver import Solver
+from cbpd_taichi.specimen import build_specimen
 
 PATCH = [{"type": "rectangle", "x": [0, 0.006], "y": [0, 0.006]}]
 
@@ -68,6 +68,11 @@ def test_registry_lists_the_shipped_models_and_refuses_unknown_names():
         models.get("no_such")
     with pytest.raises(TypeError):
         models.register(object)
+    # the scene's and the CLI's choices (constants.MODELS, kept free of Taichi so that the
+    # schema imports none) are the registry's models that are not kernel references
+    from cbpd_taichi import constants
+
+    assert constants.MODELS == tuple(n for n, c in models.MODELS.items() if not c.reference)
 
 
 def test_a_registered_model_runs_in_the_solver(conical):

@@ -25,6 +25,7 @@ class Algorithm1(bonds.BondModel):
     name = "algorithm1"
     has_pair = True
     fused = False
+    reference = True  # a kernel reference, not a scene's material.model
     state_fields = ("g_alg", "q_alg")
 
     def __init__(self, sv):

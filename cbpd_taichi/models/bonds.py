@@ -208,6 +208,7 @@ class BondModel(SolverPart):
     has_pair = False
     fused = True
     needs_vhalf = False
+    reference = False  # True: a kernel reference only (Solver(model=...)), not a material.model choice
     state_fields: tuple = ()
     # why the model cannot run in f64 on a SPIR-V back end (None: it can)
     spirv_f64_problem: str | None = None

@@ -389,7 +389,7 @@ def last_state(run_dir):
 def run_specimen(run_dir):
     """(validated scene, specimen) rebuilt from a run folder's config.yaml."""
     from cbpd_taichi import schema
-    from cbpd_taichi.model import build_specimen
+    from cbpd_taichi.specimen import build_specimen
 
     cfg = Path(run_dir) / "config.yaml"
     scene = schema.validate(yaml.safe_load(cfg.read_text()), cfg)
