@@ -37,7 +37,8 @@ def default_size(x: np.ndarray, width: int = 960) -> tuple[int, int]:
 
 class FrameWriter:
     """The run's render hook: ``__call__(runner, index, state)`` per saved state,
-    ``finish(runner)`` writes the GIFs (and MP4s)."""
+    ``finish(runner)`` writes the GIFs (and MP4s). Everything goes under ``out_dir`` (PNGs
+    in ``out_dir/frames``, GIF, MP4 and ``vtu/`` in ``out_dir``), by default the run folder."""
 
     def __init__(
         self,
@@ -85,21 +86,21 @@ class FrameWriter:
         )
 
     def __call__(self, runner, index: int, state: dict):
-        out = self.out_dir or runner.dir / "frames"
+        out = (self.out_dir or runner.dir) / "frames"
         out.mkdir(parents=True, exist_ok=True)
         for f in self.fields:
             p = out / f"{f}_{index:04d}.png"
             self.renderer.save_png(self.draw(state, f), p)
             self.files[f].append(p)
         if self.vtu:
-            vdir = (self.out_dir.parent if self.out_dir else runner.dir) / "vtu"
+            vdir = (self.out_dir or runner.dir) / "vtu"
             vdir.mkdir(exist_ok=True)
             write_vtu(vdir / f"state_{index:04d}.vtu", self.x, state)
 
     def finish(self, runner=None):
         from .render import write_gif, write_mp4
 
-        base = self.out_dir.parent if self.out_dir else runner.dir
+        base = self.out_dir or runner.dir
         written = []
         for k, f in enumerate(self.fields):
             if not self.files[f]:

@@ -29,6 +29,7 @@ import os
 import platform
 import shlex
 import signal
+import sys
 import threading
 import time
 from pathlib import Path
@@ -291,6 +292,7 @@ class Runner:
         self.solver = None  # the Solver
         self.tracker = None  # the CrackTracker
         self.history = None  # the History (history.csv)
+        self.plot_paths = []  # plots/energies.png and plots/crack.png written at the end
         self.signals = None  # the _Signals of the run
         self.damage_threshold = None
         self.status, self.message = "ok", ""
@@ -356,8 +358,12 @@ class Runner:
         sc, spec = self.scene, self.spec
         self.dir.mkdir(parents=True, exist_ok=True)
         if resume is None:
-            for stale in (ckpt.NAME, ckpt.NAME + ".tmp"):  # of an earlier run in a --force folder
+            for stale in (ckpt.NAME, ckpt.NAME + ".tmp", "cracks.npz"):  # of an earlier run in a --force folder
                 (self.dir / stale).unlink(missing_ok=True)
+            # and its states, frames and VTU files (``render`` would mix them into this run's)
+            for pattern in ("states/state_*.npz", "frames/*_[0-9][0-9][0-9][0-9].png", "vtu/state_*.vtu"):
+                for old in self.dir.glob(pattern):
+                    old.unlink()
             (self.dir / "config.yaml").write_text(
                 "# fully resolved scene (SI units), written by cbpd_taichi "
                 + __version__
@@ -535,7 +541,14 @@ class Runner:
             summary["signal_to_checkpoint_s"] = self.signal_latency_s  # wall time from the signal to the checkpoint
         if self.resumed_from:
             summary["resumed_from"] = self.resumed_from
+        from .plots import save_crack_record, write_run_plots  # matplotlib: only when a run ends
+
+        save_crack_record(self.dir, self.tracker)
         write_json_atomic(self.dir / "summary.json", summary)
+        try:
+            self.plot_paths = write_run_plots(self.dir)
+        except Exception as e:  # noqa: BLE001 (summary.json is written; the plots must not cost the run)
+            print(f"warning: plots not written: {type(e).__name__}: {e}", file=sys.stderr)
         return summary
 
     def _compile_s(self):

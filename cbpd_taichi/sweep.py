@@ -777,6 +777,9 @@ def run_sweeps(
     for (sw, od), res in zip(items, results, strict=True):
         path = write_csv(od / "sweep.csv", sw, res)
         paths.append(path)
+        from .plots import write_sweep_plots
+
+        write_sweep_plots(od)
         bad = [r.label for r in sw.runs if res.get(r.label, {}).get("status") != "ok"]
         say(
             f"sweep {sw.name}: {len(sw.runs) - len(bad)}/{len(sw.runs)} runs ok -> {path}"
