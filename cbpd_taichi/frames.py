@@ -37,8 +37,9 @@ def default_size(x: np.ndarray, width: int = 960) -> tuple[int, int]:
 
 class FrameWriter:
     """The run's render hook: ``__call__(runner, index, state)`` per saved state,
-    ``finish(runner)`` writes the GIFs (and MP4s). Everything goes under ``out_dir`` (PNGs
-    in ``out_dir/frames``, GIF, MP4 and ``vtu/`` in ``out_dir``), by default the run folder."""
+    ``finish(runner)`` writes the GIFs (and MP4s). By default the PNGs go to the run folder's
+    ``frames/`` and the GIF, MP4 and ``vtu/`` into the run folder; with ``out_dir`` (``render
+    --out DIR``) everything goes into ``out_dir``."""
 
     def __init__(
         self,
@@ -86,7 +87,7 @@ class FrameWriter:
         )
 
     def __call__(self, runner, index: int, state: dict):
-        out = (self.out_dir or runner.dir) / "frames"
+        out = self.out_dir or runner.dir / "frames"
         out.mkdir(parents=True, exist_ok=True)
         for f in self.fields:
             p = out / f"{f}_{index:04d}.png"

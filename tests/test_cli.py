@@ -116,6 +116,35 @@ def test_run_folder_frames_gif_and_rerender(tmp_path):
     )
     assert r3.returncode == 0, r3.stderr
     assert len(list((tmp_path / "e").glob("energy_*.png"))) == 4
+    # everything of a render --out DIR is in DIR (issue 15: the GIF went into DIR's parent)
+    assert (tmp_path / "e" / "tiny.gif").is_file() and not (tmp_path / "tiny.gif").exists()
+    assert {p.name for p in (tmp_path / "e" / "plots").glob("*.png")} == {"energies.png", "crack.png"}
+    # and a run folder has its plots
+    assert {p.name for p in (out / "plots").glob("*.png")} == {"energies.png", "crack.png"}
+
+
+def test_force_removes_the_earlier_runs_states_and_frames(tmp_path):
+    """scene --force into a used folder: the earlier run's states and frames go, so that
+    ``render`` draws only this run's (they were mixed before)."""
+    out = tmp_path / "run"
+    r = cli("scene", DATA / "tiny.yaml", "--out", out, "--renderer", "raster", "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert len(list((out / "states").glob("state_*.npz"))) == 4
+    r = cli(
+        "scene",
+        DATA / "tiny.yaml",
+        "--out",
+        out,
+        "--force",
+        "--set",
+        "output.frames=1",
+        "--renderer",
+        "raster",
+        "--quiet",
+    )
+    assert r.returncode == 0, r.stderr
+    assert len(list((out / "states").glob("state_*.npz"))) == 2
+    assert len(list((out / "frames").glob("damage_*.png"))) == 2
 
 
 def _last_broken_bonds(run):
