@@ -10,8 +10,18 @@ from .constants import ARCHS, PRECISIONS
 from .errors import InputError  # noqa: F401  (the base of every bad-input error)
 
 
-def init(arch: str = "cpu", precision: str = "f64", **kwargs):
-    """Start Taichi on ``arch`` with real fields of ``precision`` ('f64' or 'f32')."""
+def init(arch: str = "cpu", precision: str = "f64", *, verbose: bool | None = None, **kwargs):
+    """Start Taichi on ``arch`` with real fields of ``precision`` ('f64' or 'f32'). Taichi's
+    "Starting on arch" line and its info log only with ``verbose`` (default: the environment
+    variable ``CBPD_VERBOSE``, which the CLI's ``--verbose`` sets)."""
+    import contextlib
+    import io
+    import os
+
+    if verbose is None:
+        verbose = bool(os.environ.get("CBPD_VERBOSE"))
+    if not verbose:
+        os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "0")  # the banner, where taichi is not imported yet
     import taichi as ti
 
     if arch not in ARCHS:
@@ -20,7 +30,9 @@ def init(arch: str = "cpu", precision: str = "f64", **kwargs):
         raise ValueError(f"unknown precision {precision!r}; choose one of {PRECISIONS}")
     fp = ti.f64 if precision == "f64" else ti.f32
     kwargs.setdefault("offline_cache", True)
-    ti.init(arch=getattr(ti, arch), default_fp=fp, log_level=kwargs.pop("log_level", "warn"), **kwargs)
+    level = kwargs.pop("log_level", "info" if verbose else "warn")
+    with contextlib.nullcontext() if verbose else contextlib.redirect_stdout(io.StringIO()):
+        ti.init(arch=getattr(ti, arch), default_fp=fp, log_level=level, **kwargs)
 
 
 def __getattr__(name):  # lazy: importing the package stays cheap and starts no backend

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 
 from .constants import (
@@ -146,7 +147,13 @@ def _load_scene(args):
     """``(file, validated scene)`` of the scene argument with its ``--set`` and ``--t-end``."""
     from . import registry
 
-    return registry.load(args.scene, args.set or (), t_end=args.t_end)
+    return registry.load(
+        args.scene,
+        args.set or (),
+        t_end=args.t_end,
+        frames=getattr(args, "frames", None),
+        frame_every=getattr(args, "frame_every", None),
+    )
 
 
 def _remove_if_empty(d):
@@ -434,10 +441,31 @@ def _list(args) -> int:
     return 0
 
 
+def _nonneg_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        v = -1
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: give a whole number >= 0 (0: no frames)")
+    return v
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not (v > 0 and math.isfinite(v)):
+        raise argparse.ArgumentTypeError(f"{text!r}: give a positive number of seconds, e.g. 1e-6")
+    return v
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m cbpd_taichi", description="Conjugated-bond peridynamics (Zhou et al. 2017) in Taichi"
     )
+    p.add_argument("--verbose", action="store_true", help="show Taichi's banner and its log (any position on the line)")
     sub = p.add_subparsers(dest="command", required=True)
 
     c = sub.add_parser("calibrate", help="micro-constants, stable nu range and effective constants on a lattice")
@@ -471,6 +499,17 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default=None, help="run folder (default out/<scene>-<timestamp>)")
     s.add_argument("--force", action="store_true", help="allow a non-empty --out folder")
     s.add_argument("--t-end", type=float, default=None, help="simulated end time [s] (overrides time.t_end)")
+    fr = s.add_mutually_exclusive_group()
+    fr.add_argument(
+        "--frames", type=_nonneg_int, default=None, metavar="N", help="frames over the run (overrides output.frames)"
+    )
+    fr.add_argument(
+        "--frame-every",
+        type=_positive_float,
+        default=None,
+        metavar="S",
+        help="a frame every S seconds of simulated time (overrides output.frame_every)",
+    )
     s.add_argument("--no-render", action="store_true", help="write no frames or GIF")
     s.add_argument("--vtu", action="store_true", help="also write vtu/state_NNNN.vtu for ParaView (needs meshio)")
     s.add_argument(
@@ -575,6 +614,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    import os
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    # --verbose anywhere on the line: Taichi's banner and log; without it they are silent
+    verbose = "--verbose" in argv
+    argv = [a for a in argv if a != "--verbose"]
+    if verbose:
+        os.environ["CBPD_VERBOSE"] = "1"  # read by init(), also in sweep workers
+    else:
+        os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "0")  # Taichi's import banner
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)

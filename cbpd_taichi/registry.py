@@ -69,12 +69,37 @@ def resolve(name_or_path: str) -> Path:
     return scenes[name_or_path]
 
 
-def load(name_or_path: str, overrides=(), label=None, *, t_end: float | None = None) -> tuple[Path, dict]:
+def load(
+    name_or_path: str,
+    overrides=(),
+    label=None,
+    *,
+    t_end: float | None = None,
+    frames: int | None = None,
+    frame_every: float | None = None,
+) -> tuple[Path, dict]:
     """``(file, validated scene)`` of a registered scene name or a YAML path, with ``overrides``
-    (``key.path=value``) and ``t_end`` [s] (replaces ``time.t_end``, applied last) applied: see
-    :func:`cbpd_taichi.schema.load`."""
+    (``key.path=value``), then ``t_end`` [s] (replaces ``time.t_end``), ``frames`` (replaces
+    ``output.frames`` and drops ``output.frame_every``) or ``frame_every`` [s] (the reverse)
+    applied: see :func:`cbpd_taichi.schema.load`."""
     path = resolve(name_or_path)
     overrides = list(overrides)
     if t_end is not None:
         overrides.append(f"time.t_end={t_end}")
-    return path, schema.load(path, overrides, label)
+    if frames is None and frame_every is None:
+        return path, schema.load(path, overrides, label)
+    raw = schema.read_raw(path)
+    if overrides:
+        raw = schema.apply_overrides(raw, overrides, path if label is None else label)
+    out = raw.setdefault("output", {})
+    if isinstance(out, dict):  # (anything else is refused by the validation)
+        if frames is not None:
+            out.pop("frame_every", None)
+            out["frames"] = frames
+        if frame_every is not None:
+            out.pop("frames", None)
+            out["frame_every"] = frame_every
+    flags = " and ".join(f for f, v in (("--frames", frames), ("--frame-every", frame_every)) if v is not None)
+    if label is None:
+        label = f"{path} (with {'--set overrides and ' if overrides else ''}{flags})"
+    return path, schema.validate(raw, label)

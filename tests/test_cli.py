@@ -300,3 +300,39 @@ def test_calibrate_json_and_refusal():
     d = json.loads(r.stdout)
     assert r.returncode == 0 and d["pair"] == "stretch" and d["k_t"] < 0 and d["nu_stable_max"] >= 0.499
     assert d["nu_eff"] == pytest.approx(0.4, abs=1e-9) and d["dt_stable"] < d["dt_bloch"]
+
+
+def test_taichi_banner_is_silent_unless_verbose(tmp_path):
+    """No command prints Taichi's banner lines ("[Taichi] version ...", "Starting on arch")
+    unless --verbose is given (anywhere on the line)."""
+    for args in (("list",), ("calibrate", "--E", "30e9", "--nu", "0.2", "--dx", "1e-3"), ("scene", "--help")):
+        r = cli(*args)
+        assert r.returncode == 0, r.stderr
+        assert "[Taichi]" not in r.stdout + r.stderr, args
+    run = ("scene", DATA / "tiny.yaml", "--t-end", "2e-7", "--no-render", "--quiet", "--out")
+    r = cli(*run, tmp_path / "a")
+    assert r.returncode == 0, r.stderr
+    assert "[Taichi]" not in r.stdout + r.stderr
+    r = cli(*run, tmp_path / "b", "--verbose")
+    assert r.returncode == 0, r.stderr
+    assert "[Taichi] version" in r.stdout and "Starting on arch" in r.stdout
+
+
+def test_frames_and_frame_every_flags(tmp_path):
+    """--frames N and --frame-every S are output.frames / output.frame_every from the command
+    line; either replaces the other one the scene file sets (tiny.yaml sets frames: 3)."""
+    base = ("scene", DATA / "tiny.yaml", "--t-end", "1.2e-6", "--no-render", "--quiet", "--out")
+    r = cli(*base, tmp_path / "n", "--frames", "2")
+    assert r.returncode == 0, r.stderr
+    assert len(list((tmp_path / "n" / "states").glob("state_*.npz"))) == 3  # t = 0 and 2 frames
+    cfg = yaml.safe_load((tmp_path / "n" / "config.yaml").read_text())
+    assert cfg["output"]["frames"] == 2 and "frame_every" not in cfg["output"]
+    r = cli(*base, tmp_path / "e", "--frame-every", "3e-7")
+    assert r.returncode == 0, r.stderr
+    cfg = yaml.safe_load((tmp_path / "e" / "config.yaml").read_text())
+    assert cfg["output"]["frame_every"] == 3e-7
+    n_states = len(list((tmp_path / "e" / "states").glob("state_*.npz")))
+    assert 4 <= n_states <= 6  # t = 0, every 0.3 us to 1.2 us, and the last state
+    for bad in (("--frames", "-1"), ("--frame-every", "0"), ("--frames", "2", "--frame-every", "1e-7")):
+        r = cli(*base, tmp_path / "x", *bad)
+        assert r.returncode == 2 and not (tmp_path / "x").exists(), (bad, r.stderr)
