@@ -169,6 +169,8 @@ def _scene(args) -> int:
     path = args.scene
     try:
         path, scene = _load_scene(args)
+        if args.dry_run:
+            return _dry_run(args, scene)
         spec, dt, dt_stable = run.prepare(scene)
         run_dir = run.make_run_dir(args.out, scene["name"], args.force)
     except InputError as e:
@@ -212,6 +214,53 @@ def _scene(args) -> int:
         )
         return 130
     return _finish_run(args, r, s, renderer)
+
+
+def _dry_run(args, scene) -> int:
+    """``scene --dry-run``: the size estimate, the time step, the number of steps and the wall
+    time from a short timed probe of the step; writes nothing. Exit 0, or 2 (via InputError)
+    when the scene does not fit the machine."""
+    import time
+
+    from . import init, run, sizing
+    from .simulation import is_adr
+
+    est = sizing.check(scene, args.precision)
+    avail = sizing.mem_available()
+    print(f"{scene['name']}: estimated {sizing.describe(est)}")
+    if avail is not None:
+        print(f"  available memory {sizing.human(avail)}; the build peaks at about {sizing.human(est['bytes_build'])}")
+    spec, dt, dt_stable = run.prepare(scene)
+    t_end = float(scene["time"]["t_end"])
+    n_steps = max(1, math.ceil(t_end / dt - 1e-9))
+    adr = is_adr(scene)
+    print(
+        f"  built: {spec.n:,} particles, {spec.family.n_bonds:,} directed bonds; "
+        + (f"ADR, {n_steps} fictitious steps" if adr else f"dt = {dt:.4g} s (stable {dt_stable:.4g} s)")
+        + f", t_end = {t_end:.4g} s, {n_steps:,} steps"
+    )
+    init(args.arch, args.precision)
+    from .solver import Solver
+
+    solver = Solver(spec, dt)
+    step = solver.adr_step if adr else solver.step
+    t0 = time.perf_counter()
+    step(3)  # compiles the step's kernels (the fused step, its end and the buffer copy)
+    compile_s = time.perf_counter() - t0
+    k, wall, m = 0, 0.0, 2
+    while wall < 1.0 and k < 10_000:  # about a second of steps, in growing calls
+        t0 = time.perf_counter()
+        step(m)
+        wall += time.perf_counter() - t0
+        k += m
+        m *= 2
+    per_step = wall / k
+    print(
+        f"  probe: {per_step * 1e3:.3g} ms per step ({k} steps, compile {compile_s:.1f} s); "
+        f"estimated wall time {n_steps * per_step:.3g} s for the steps (frames, history and analysis extra). "
+        "Nothing was written."
+    )
+    return 0
 
 
 def _finish_run(args, r, s, renderer) -> int:
@@ -499,6 +548,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default=None, help="run folder (default out/<scene>-<timestamp>)")
     s.add_argument("--force", action="store_true", help="allow a non-empty --out folder")
     s.add_argument("--t-end", type=float, default=None, help="simulated end time [s] (overrides time.t_end)")
+    s.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="print the size estimate, time step, step count and a timed probe's wall-time estimate; write nothing",
+    )
     fr = s.add_mutually_exclusive_group()
     fr.add_argument(
         "--frames", type=_nonneg_int, default=None, metavar="N", help="frames over the run (overrides output.frames)"

@@ -76,6 +76,9 @@ class RunError(InputError, RuntimeError):
 def prepare(scene: dict):
     """Everything that can fail on bad input, before any Taichi work:
     (specimen, dt, dt_stable)."""
+    from . import sizing
+
+    sizing.check(scene)  # a scene the machine cannot hold is refused before any allocation
     spec = build_specimen(scene)
     dt, dt_stable = choose_dt(spec, scene["time"])  # ADR scenes: the fictitious step
     return spec, dt, dt_stable

@@ -40,6 +40,7 @@ TIERS = {
         "test_plots.py",
         "test_report_readings.py",
         "test_robust.py",
+        "test_sizing.py",
         "test_sweep.py",
     ),
 }
