@@ -230,7 +230,9 @@ class Dict:
             if k not in self.fields:
                 close = difflib.get_close_matches(str(k), list(self.fields), 1, 0.6)
                 hint = f"did you mean {close[0]!r}? " if close else ""
-                ctx.fail(sub, "unknown key.", f"{hint}Allowed here: {', '.join(self.fields)}.")
+                if self.fields:
+                    ctx.fail(sub, "unknown key.", f"{hint}Allowed here: {', '.join(self.fields)}.")
+                ctx.fail(sub, "unknown key.", f"remove {str(k)!r}: this mapping takes no keys.")
             out[k] = self.fields[k].check(x, sub, ctx)
         for r in self.required:
             if r not in out:
@@ -481,10 +483,37 @@ def read_raw(path) -> dict:
     """The raw mapping of a YAML scene file (not yet validated); SceneFileError naming the
     file when it cannot be read, is not valid YAML or is not a mapping."""
     path = Path(path)
+    if path.is_dir():
+        raise SceneFileError(
+            path,
+            "(file)",
+            "is a directory, not a scene file.",
+            "give the path of a YAML file (e.g. scenes/cylinder.yaml).",
+        )
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as e:
+        raise SceneFileError(
+            path,
+            "(file)",
+            f"not a text file: byte {e.start} is not UTF-8 ({e.reason}).",
+            "give a YAML scene file saved as UTF-8 text (is this an image or a binary?).",
+        ) from None
+    except PermissionError as e:
+        raise SceneFileError(
+            path,
+            "(file)",
+            f"cannot read the file: {e.strerror or 'permission denied'}.",
+            f"make it readable (chmod u+r {path}) or copy it somewhere you can read.",
+        ) from None
+    except FileNotFoundError as e:
+        raise SceneFileError(
+            path, "(file)", f"cannot read the file: {e.strerror or 'no such file'}.", "check the path."
+        ) from None
     except OSError as e:
-        raise SceneFileError(path, "(file)", f"cannot read the file: {e.strerror}", "check the path.") from None
+        raise SceneFileError(
+            path, "(file)", f"cannot read the file: {e.strerror or e}.", "check the path and that it is a YAML file."
+        ) from None
     try:
         raw = yaml.safe_load(text)
     except yaml.YAMLError as e:
@@ -514,7 +543,9 @@ def load(path, overrides=(), label=None) -> dict:
 def apply_overrides(raw: dict, sets: list[str], file="<scene>") -> dict:
     """Apply ``--set key.path=value`` overrides (value parsed as YAML) to a raw scene.
 
-    List items are addressed by index: ``boundary.0.value=0.06``.
+    List items are addressed by index: ``boundary.0.value=0.06``. A value replaces what was
+    there, a mapping included: ``boundary.0.time={type: constant}`` drops the old mapping's
+    keys (no merge), so a ramp's ``t1`` does not stay behind.
     """
     raw = copy.deepcopy(raw)
     for item in sets:
@@ -524,18 +555,35 @@ def apply_overrides(raw: dict, sets: list[str], file="<scene>") -> dict:
             )
         path, value = item.split("=", 1)
         keys = path.strip().split(".")
+        if not all(keys):
+            raise SceneFileError(
+                file, item, "an override needs a key path of names joined by '.'", "write e.g. --set material.E=50e9."
+            )
         d = raw
         for i, k in enumerate(keys[:-1]):
+            where = ".".join(keys[: i + 1])
             if isinstance(d, list):
                 if not k.isdigit() or int(k) >= len(d):
-                    raise SceneFileError(
-                        file, ".".join(keys[: i + 1]), f"no list item {k}", f"use an index below {len(d)}."
-                    )
+                    raise SceneFileError(file, where, f"no list item {k}", f"use an index below {len(d)}.")
                 d = d[int(k)]
             else:
-                d = d.setdefault(k, {})
+                if d.get(k) is None:  # absent or empty ('output:' with nothing under it)
+                    d[k] = {}
+                d = d[k]
+            if not isinstance(d, (dict, list)):
+                raise SceneFileError(
+                    file,
+                    where,
+                    f"is a value ({d!r}), not a mapping or a list: {path.strip()!r} cannot be set inside it",
+                    f"set {where} itself (--set {where}=...) or check the key path.",
+                )
         last = keys[-1]
-        val = yaml.safe_load(value)
+        try:
+            val = yaml.safe_load(value)
+        except yaml.YAMLError as e:
+            raise SceneFileError(
+                file, path.strip(), f"the value {value!r} is not valid YAML: {e}", "quote it, e.g. --set 'key={a: 1}'."
+            ) from None
         if isinstance(d, list):
             if not last.isdigit() or int(last) >= len(d):
                 raise SceneFileError(file, path, f"no list item {last}", f"use an index below {len(d)}.")

@@ -37,6 +37,7 @@ TIERS = {
         "test_cli.py",
         "test_cli_set.py",
         "test_energy_gate.py",
+        "test_input.py",
         "test_plots.py",
         "test_report_readings.py",
         "test_robust.py",

@@ -1,0 +1,139 @@
+"""Input that cannot hurt (issue 15): any unreadable scene file (a directory, a binary, no
+permission) is an InputError naming the path and a fix (exit 2 through the CLI, no
+traceback); a ``--set`` mapping replaces the old mapping; a ``--set`` that walks into a value
+or carries broken YAML is an error, not a crash; no message offers an empty "Allowed here"."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from cbpd_taichi import schema
+from cbpd_taichi.errors import EXIT_INPUT, InputError
+
+ROOT = Path(__file__).resolve().parent.parent
+TINY = Path(__file__).parent / "data" / "tiny.yaml"
+PNG = b"\x89PNG\r\n\x1a\n\x00\xff"
+
+
+def _cli(*args):
+    env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    return subprocess.run(
+        [sys.executable, "-m", "cbpd_taichi", *args], capture_output=True, text=True, timeout=300, env=env, cwd=ROOT
+    )
+
+
+def _refused(path, *words):
+    with pytest.raises(InputError) as e:
+        schema.load(path)
+    msg = str(e.value)
+    assert str(path) in msg and "Fix:" in msg, msg
+    for w in words:
+        assert w in msg, msg
+    return msg
+
+
+def test_a_directory_is_refused_with_the_fix(tmp_path):
+    d = tmp_path / "scene.yaml"
+    d.mkdir()
+    _refused(d, "directory", "YAML file")
+
+
+def test_a_binary_file_is_refused_with_the_fix(tmp_path):
+    f = tmp_path / "picture.yaml"
+    f.write_bytes(PNG)
+    _refused(f, "not a text file", "UTF-8")
+
+
+def test_an_unreadable_file_is_refused_with_the_fix(tmp_path, monkeypatch):
+    f = tmp_path / "locked.yaml"
+    f.write_text(TINY.read_text())
+
+    def denied(self, *a, **k):
+        raise PermissionError(13, "Permission denied", str(self))
+
+    monkeypatch.setattr(Path, "read_text", denied)
+    _refused(f, "Permission denied", "chmod u+r")
+
+
+def test_a_missing_file_is_refused(tmp_path):
+    _refused(tmp_path / "nowhere.yaml", "cannot read the file", "check the path")
+
+
+def test_a_binary_scene_exits_2_on_the_command_line(tmp_path):
+    f = tmp_path / "picture.yaml"
+    f.write_bytes(PNG)
+    r = _cli("scene", str(f), "--no-render", "--out", str(tmp_path / "run"))
+    assert r.returncode == EXIT_INPUT, r.stderr[-2000:]
+    assert "Traceback" not in r.stderr and str(f) in r.stderr and "UTF-8" in r.stderr, r.stderr
+    assert not (tmp_path / "run").exists()  # refused before any work
+
+
+def _ramped(tmp_path):
+    raw = yaml.safe_load(TINY.read_text())
+    assert raw["boundary"][0]["time"]["t1"]  # a ramp with t1
+    f = tmp_path / "ramped.yaml"
+    f.write_text(yaml.safe_dump(raw))
+    return f
+
+
+def test_a_set_mapping_replaces_the_old_mapping(tmp_path):
+    f = _ramped(tmp_path)
+    sc = schema.load(f, ["boundary.0.time={type: constant}"])
+    assert sc["boundary"][0]["time"] == {"type": "constant"}
+    # the untouched condition keeps its ramp
+    assert sc["boundary"][1]["time"] == {"type": "ramp", "t1": pytest.approx(1e-6)}
+    # a dotted key inside the mapping still changes only that key
+    sc = schema.load(f, ["boundary.0.time.t1=3 us"])
+    assert sc["boundary"][0]["time"] == {"type": "ramp", "t1": pytest.approx(3e-6)}
+
+
+@pytest.mark.parametrize(
+    "item, key, words",
+    [
+        ("material.E.x=1", "material.E", ("is a value", "--set material.E=")),
+        ("material..E=1", "material..E=1", ("key path",)),
+        ("material.E=[1, 2", "material.E", ("not valid YAML", "quote it")),
+    ],
+)
+def test_a_broken_set_is_an_input_error(tmp_path, item, key, words):
+    f = _ramped(tmp_path)
+    with pytest.raises(schema.SceneFileError) as e:
+        schema.load(f, [item])
+    assert e.value.key == key
+    for w in words:
+        assert w in str(e.value), str(e.value)
+
+
+def test_a_set_into_an_empty_mapping(tmp_path):
+    raw = yaml.safe_load(TINY.read_text())
+    raw["analysis"] = None  # 'analysis:' with nothing under it
+    f = tmp_path / "empty.yaml"
+    f.write_text(yaml.safe_dump(raw))
+    assert schema.load(f, ["analysis.min_fragment=7"])["analysis"]["min_fragment"] == 7
+
+
+def test_a_mapping_that_takes_no_keys_says_so():
+    with pytest.raises(schema.SceneFileError) as e:
+        schema.Dict({}).check({"x": 1}, "somewhere", schema.Context("f.yaml"))
+    msg = str(e.value)
+    assert "Allowed here" not in msg and "takes no keys" in msg and "somewhere.x" in msg
+
+
+@pytest.mark.parametrize(
+    "item, key",
+    [
+        ("boundary.0.region={type: all, x: [0, 1]}", "boundary[0].region.x"),
+        ("boundary.0.time.type=constant", "boundary[0].time.t1"),
+    ],
+)
+def test_no_empty_allowed_list(tmp_path, item, key):
+    f = _ramped(tmp_path)
+    with pytest.raises(schema.SceneFileError) as e:
+        schema.load(f, [item])
+    msg = str(e.value)
+    assert e.value.key == key and "takes no other key" in msg, msg
+    assert "Allowed here: ." not in msg and "Allowed here:  " not in msg
