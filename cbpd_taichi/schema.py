@@ -350,6 +350,16 @@ BC = Tagged(
         "no_fail": Dict({"region": REGION}, required=("region",)),
     }
 )
+#: initial conditions, applied at t = 0 (velocities in m/s; a later entry replaces an earlier
+#: one where their regions overlap)
+INITIAL = Tagged(
+    {
+        "velocity": Dict({"region": REGION, "value": Vec(Num("m/s"))}, required=("region", "value")),
+        "radial_velocity": Dict(
+            {"region": REGION, "center": POINT, "value": Num("m/s")}, required=("region", "center", "value")
+        ),
+    }
+)
 
 SCENE = Dict(
     {
@@ -401,6 +411,7 @@ SCENE = Dict(
             },
         ),
         "boundary": ListOf(BC),
+        "initial": ListOf(INITIAL),
         "time": Dict(
             {
                 "t_end": Num("s", gt=0),
@@ -473,6 +484,12 @@ def validate(raw: dict, file="<scene>") -> dict:
     t = scene["time"]
     if "dt" in t and "safety" in t:
         ctx.fail("time.safety", "give time.dt or time.safety, not both.", "remove one of them.")
+    if scene.get("initial") and t.get("solver") == "adr":
+        ctx.fail(
+            "initial",
+            "initial velocities do not go with time.solver: adr (its fictitious dynamics start at rest).",
+            "remove initial, or use time.solver: explicit.",
+        )
     out = scene["output"]
     if "frame_every" in out and out.get("frames") not in (None, 0, DEFAULT_FRAMES):
         ctx.fail("output.frames", "give output.frames or output.frame_every, not both.", "remove one of them.")

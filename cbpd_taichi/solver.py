@@ -196,11 +196,19 @@ class Solver:
         return np.where(s.cut, 0, np.where(unbreakable, 3, 1)).astype(np.uint8)
 
     def reset_state(self):
-        """Zero displacement, velocity and accumulators; restore the initial bonds."""
+        """Zero displacement, velocity and accumulators; restore the initial bonds; set the
+        initial velocity ``spec.v0`` [m/s], whose kinetic energy sum 1/2 rho vol |v0|^2 [J] is
+        booked as external work done at t = 0 (so the energy balance closes)."""
         for fld in (self.u, self.v, self.acc, self.bext):
             fld.fill(0)
         for fld in (self.A, self.Sp, self.work, self.diss, self.W):
             fld.fill(0)
+        v0 = np.asarray(self.spec.v0, np.float64)
+        if v0.any():
+            rt = np.float64 if self.real == ti.f64 else np.float32
+            self.v.from_numpy(v0.astype(rt))
+            vol = np.asarray(self.spec.vol, np.float64)
+            self.work.from_numpy(0.5 * self.rho * vol * (v0 * v0).sum(axis=1))
 
         if self.n_bonds:
             self.state.from_numpy(self._initial_state())

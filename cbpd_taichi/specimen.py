@@ -97,7 +97,9 @@ class Specimen:
     component, ``vamp`` (n, 2) velocity amplitude [m/s];
     force groups: ``bgroup`` (n,) int, ``bamp`` (n, 2) body-force density
     amplitude [N/m^3], ``brad`` (n,) radial (pressure) body-force density [N/m^3];
-    ``groups``: one dict per group: time function and centre.
+    ``groups``: one dict per group: time function and centre;
+    ``v0``: (n, 2) initial velocity [m/s] (the scene's ``initial``; zeros when None is given),
+    applied by ``Solver.reset_state`` at t = 0.
     """
 
     x: np.ndarray
@@ -117,6 +119,13 @@ class Specimen:
     brad: np.ndarray
     groups: list = field(default_factory=list)
     cracks: list = field(default_factory=list)
+    v0: np.ndarray | None = None
+
+    def __post_init__(self):
+        n = len(self.x)
+        self.v0 = np.zeros((n, 2)) if self.v0 is None else np.asarray(self.v0, float)
+        if self.v0.shape != (n, 2):
+            raise ValueError(f"Specimen.v0: shape {self.v0.shape}, expected ({n}, 2) [m/s]")
 
     @property
     def n(self) -> int:
@@ -212,7 +221,35 @@ def build_specimen(scene: dict) -> Specimen:
     )
     for k, bc in enumerate(scene.get("boundary", [])):
         _apply_bc(spec, bc, f"boundary[{k}]")
+    for k, ic in enumerate(scene.get("initial") or []):
+        _apply_initial(spec, ic, f"initial[{k}]")
     return spec
+
+
+def _select(spec: Specimen, region: dict, key: str) -> np.ndarray:
+    """The particles of a region (boundary included); SceneError naming ``key`` when none."""
+    sel = make_shape(region, key, inclusive=True).contains(spec.x)
+    if not sel.any():
+        raise SceneError(
+            f"{key}: selects no particle; enlarge it or check its coordinates [m] against the geometry", key
+        )
+    return sel
+
+
+def _apply_initial(spec: Specimen, ic: dict, key: str):
+    """An initial velocity [m/s] at t = 0: ``velocity`` (value [vx, vy]) or ``radial_velocity``
+    (speed ``value`` away from ``center``; zero at the centre itself). A later entry replaces
+    an earlier one where their regions overlap."""
+    t = ic["type"]
+    sel = _select(spec, ic["region"], f"{key}.region")
+    if t == "velocity":
+        spec.v0[sel] = np.asarray(ic["value"], float)
+    elif t == "radial_velocity":
+        r = spec.x[sel] - np.asarray(ic["center"], float)
+        norm = np.linalg.norm(r, axis=1, keepdims=True)
+        spec.v0[sel] = float(ic["value"]) * np.divide(r, norm, out=np.zeros_like(r), where=norm > 0)
+    else:
+        raise SceneError(f"{key}.type: unknown initial condition {t!r}; use velocity or radial_velocity", f"{key}.type")
 
 
 def _layer_depth(spec: Specimen, sel: np.ndarray, bc: dict, kind: str) -> float:
@@ -238,12 +275,7 @@ def _apply_bc(spec: Specimen, bc: dict, key: str):
     t = bc["type"]
     if t not in BC_TYPES:
         raise SceneError(f"{key}.type: unknown boundary condition {t!r}; use one of {BC_TYPES}", f"{key}.type")
-    sel = make_shape(bc["region"], f"{key}.region", inclusive=True).contains(spec.x)
-    if not sel.any():
-        raise SceneError(
-            f"{key}.region: selects no particle; enlarge it or check its coordinates [m] against the geometry",
-            f"{key}.region",
-        )
+    sel = _select(spec, bc["region"], f"{key}.region")
     if t == "no_fail":
         spec.nofail |= sel
         return

@@ -24,6 +24,7 @@ TIERS = {
     "physics": (
         "test_discretisation.py",
         "test_failure.py",
+        "test_initial.py",
         "test_kernels.py",
         "test_loads.py",
         "test_material.py",
