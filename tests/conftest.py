@@ -24,6 +24,7 @@ TIERS = {
     "physics": (
         "test_discretisation.py",
         "test_failure.py",
+        "test_initial.py",
         "test_kernels.py",
         "test_loads.py",
         "test_material.py",
@@ -37,6 +38,7 @@ TIERS = {
         "test_cli.py",
         "test_cli_set.py",
         "test_energy_gate.py",
+        "test_input.py",
         "test_plots.py",
         "test_report_readings.py",
         "test_robust.py",
