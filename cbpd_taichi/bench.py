@@ -92,18 +92,39 @@ def fresh_runtime(arch: str, precision: str):
 # --------------------------------------------------------------------------- memory
 
 
-def field_bytes(solver) -> dict:
-    """Bytes of every Taichi field the solver holds, by attribute name (shape x
-    components x dtype size; Taichi may add a little padding)."""
+def solver_fields(solver) -> dict:
+    """Every Taichi field the solver holds, by name: its own attributes (``"u"``), then
+    those of its parts one level down (``"m.fs"``, ``"loads.vgroup"``, ``"adr.lam"``), each
+    field once (``loads.X`` is the solver's ``X``)."""
     from taichi.lang.field import Field
+
+    out, seen = {}, set()
+
+    def add(prefix, obj):
+        for name, f in vars(obj).items():
+            if isinstance(f, Field) and id(f) not in seen:
+                seen.add(id(f))
+                out[prefix + name] = f
+
+    add("", solver)
+    for name, part in vars(solver).items():
+        if not isinstance(part, Field) and hasattr(part, "__dict__") and part is not solver:
+            add(name + ".", part)
+    return out
+
+
+def element_bytes(f) -> int:
+    """Bytes of one element of a field (components x dtype size)."""
     from taichi.lang.util import to_numpy_type
 
-    out = {}
-    for name, f in vars(solver).items():
-        if isinstance(f, Field):
-            comps = getattr(f, "n", 1) * getattr(f, "m", 1)
-            out[name] = int(np.prod(f.shape)) * comps * np.dtype(to_numpy_type(f.dtype)).itemsize
-    return out
+    return getattr(f, "n", 1) * getattr(f, "m", 1) * np.dtype(to_numpy_type(f.dtype)).itemsize
+
+
+def field_bytes(solver) -> dict:
+    """Bytes of every Taichi field the solver and its parts hold, by name (see
+    :func:`solver_fields`; shape x components x dtype size; Taichi may add a little
+    padding)."""
+    return {name: int(np.prod(f.shape)) * element_bytes(f) for name, f in solver_fields(solver).items()}
 
 
 def estimate_field_bytes(n: int, n_bonds: int, precision: str, model: str = "cbpd") -> int:
@@ -219,6 +240,229 @@ def square_specimen(nx: int, ny: int, m: float, dx: float = 1e-3):
     )
 
 
+# --------------------------------------------------------------------------- roofline
+
+TRIAD_MIB = 64  # MiB per triad array: 3 x 64 MiB leave the caches (64 and 512 MiB measure alike here)
+
+# Bytes a step streams, per kernel, read off the kernel code (the common path: no bond
+# breaks, every rotation within the series of ``angle_small``), as (field, access) with
+# access "r" read, "w" written, "rw" read and written (counted twice). "bond" fields are
+# streamed once per directed bond, "particle" fields once per particle. Conventions:
+#  * a neighbour gather (src[j], A[j], Sp[j]; X[k], u[k] in the pair loop) is not counted
+#    again: on a lattice the neighbours' values hit the cache, so each particle field is
+#    fetched from memory once per kernel, as the particle's own entry;
+#  * a bond's data re-read within its particle's loop (Algorithm 1's inner pair loop) is in
+#    L1 and counted once, as are the reverse bonds' g_alg, q_alg (the neighbours' rows);
+#  * a written field counts once, a read-modify-write twice (no write-allocate traffic:
+#    the triad is counted the same way, 3 arrays per element, as STREAM does);
+#  * ``src``/``dst`` (the two displacement buffers ``u``, ``u2``) and ``vh``/``vh2``
+#    alternate between steps; they are named ``u``, ``u2``, ``vh2`` here (same sizes).
+# ``_kick_drift`` and ``_copy`` of a fused step run once per ``step(n)`` call, not per step.
+_BOND = (("state", "r"), ("col", "r"), ("xi", "r"), ("ilen", "r"), ("wgt", "r"))
+_FK_PARTICLE = (  # the solver's part of _forces_kick: loads, work, kick
+    ("row_ptr", "r"),
+    ("u", "r"),  # src
+    ("diss", "rw"),
+    ("vol", "r"),
+    ("loads.bgroup", "r"),
+    ("v", "rw"),
+    ("work", "rw"),
+    ("bext", "rw"),
+    ("acc", "w"),
+    ("loads.vgroup", "r"),
+)
+
+
+def kernel_traffic(solver) -> dict:
+    """The fields each kernel of a steady-state step of ``solver`` streams:
+    {kernel: {"bond": ((field, access), ...), "particle": (...)}}, the kernels in the
+    order a step runs them, named by their attribute path (``"m._sums"`` is the model's
+    ``_sums``). See the conventions above (neighbour gathers counted once)."""
+    model = solver.model
+    drift = (("u2", "w"),)  # the fused first half of the next step: dst = src + dt v
+    if model == "cbpd":
+        pair_bond = (("state", "r"), ("col", "r"), ("xi", "r"), ("wgt", "r"))
+        if solver.stretch_pair:
+            pair_bond += (("ilen", "r"),)
+        return {
+            # failure test, sums S0, S1, S2 into A and the stretch force fs
+            "m._sums": {
+                "bond": _BOND,
+                "particle": (("row_ptr", "r"), ("u", "r"), ("Sp", "r"), ("A", "w"), ("m.fs", "w")),
+            },
+            # the bond-pair force from A, Sp = A (after_force, then kd_extra), kick, drift
+            "_forces_kick": {
+                "bond": pair_bond,
+                "particle": _FK_PARTICLE + (("A", "r"), ("m.fs", "r"), ("Sp", "w")) + drift,
+            },
+        }
+    if model == "bond_based":
+        return {"_forces_kick": {"bond": _BOND, "particle": _FK_PARTICLE + drift + (("vh2", "w"),)}}
+    if model == "algorithm1":
+        return {
+            "_kick_drift": {
+                "bond": (),
+                "particle": (("v", "rw"), ("acc", "r"), ("loads.vgroup", "r"), ("u", "rw")),
+            },
+            "m._pairs": {
+                "bond": (("state", "r"), ("col", "r"), ("wgt", "r"), ("m.g_alg", "w"), ("m.q_alg", "w")),
+                "particle": (("row_ptr", "r"), ("X", "r"), ("u", "r")),
+            },
+            "_forces_kick": {
+                "bond": _BOND + (("rev", "r"), ("m.g_alg", "r"), ("m.q_alg", "r")),
+                "particle": _FK_PARTICLE,
+            },
+        }
+    raise ValueError(f"no traffic table for model {model!r}")
+
+
+def kernel_bytes(solver) -> dict:
+    """Bytes each kernel of :func:`kernel_traffic` moves per step, from the solver's field
+    layout (entries x components x dtype size of each field): {kernel: {"bytes", "bond",
+    "particle"}} (``bond`` + ``particle`` = ``bytes``)."""
+    fields = solver_fields(solver)
+    out = {}
+    for kernel, kinds in kernel_traffic(solver).items():
+        part = {}
+        for kind, entries in kinds.items():
+            total = 0
+            for name, access in entries:
+                f = fields[name]
+                total += int(np.prod(f.shape)) * element_bytes(f) * (2 if access == "rw" else 1)
+            part[kind] = total
+        out[kernel] = {"bytes": part["bond"] + part["particle"], **part}
+    return out
+
+
+def _resolve(solver, path: str):
+    obj = solver
+    *parts, attr = path.split(".")
+    for p in parts:
+        obj = getattr(obj, p)
+    return obj, attr
+
+
+def _kernel_times(s, n_steps: int) -> dict:
+    """Seconds per call of each kernel of :func:`kernel_traffic` over ``s.step(n_steps)``,
+    each call bracketed by ``ti.sync()`` (the solver's own step, its kernels wrapped on the
+    instance for the time of the call)."""
+    import taichi as ti
+
+    names = list(kernel_traffic(s))
+    spent = dict.fromkeys(names, 0.0)
+    calls = dict.fromkeys(names, 0)
+    wrapped = []
+
+    def timed(name, fn):
+        def call(*a, **k):
+            ti.sync()
+            t0 = time.perf_counter()
+            r = fn(*a, **k)
+            ti.sync()
+            spent[name] += time.perf_counter() - t0
+            calls[name] += 1
+            return r
+
+        return call
+
+    try:
+        for name in names:
+            obj, attr = _resolve(s, name)
+            setattr(obj, attr, timed(name, getattr(obj, attr)))
+            wrapped.append((obj, attr))
+        s.step(n_steps)
+    finally:
+        for obj, attr in wrapped:
+            delattr(obj, attr)
+    return {k: spent[k] / max(calls[k], 1) for k in names}
+
+
+def measure_triad(mib: int = TRIAD_MIB, repeats: int = 7, min_s: float = 0.02) -> dict:
+    """STREAM-like triad a = b + s c in Taichi on the current back end: three f32 fields of
+    ``mib`` MiB each (beyond the caches), best of ``repeats`` groups of back-to-back calls
+    of at least ``min_s`` seconds, ``ti.sync()`` after each group; 3 x ``mib`` MiB counted
+    per call (the written array once, as STREAM counts). The fields are freed after."""
+    import taichi as ti
+
+    def triad(a, b, c, s):
+        for i in a:
+            a[i] = b[i] + s * c[i]
+
+    # (this module's annotations are strings, which ti.kernel does not read)
+    triad.__annotations__ = {"a": ti.template(), "b": ti.template(), "c": ti.template(), "s": ti.f32}
+    triad = ti.kernel(triad)
+
+    n = mib * 2**20 // 4
+    fb = ti.FieldsBuilder()
+    a, b, c = ti.field(ti.f32), ti.field(ti.f32), ti.field(ti.f32)
+    for f in (a, b, c):
+        fb.dense(ti.i, n).place(f)
+    tree = fb.finalize()
+    try:
+        b.fill(1.0)
+        c.fill(2.0)
+        a.fill(0.0)
+        triad(a, b, c, 3.0)  # compile, first touch
+        ti.sync()
+        t0 = time.perf_counter()
+        triad(a, b, c, 3.0)
+        ti.sync()
+        k = max(1, math.ceil(min_s / max(time.perf_counter() - t0, 1e-9)))
+        best = float("inf")
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for _ in range(k):
+                triad(a, b, c, 3.0)
+            ti.sync()
+            best = min(best, (time.perf_counter() - t0) / k)
+        ok = bool(np.allclose(a.to_numpy()[:: max(1, n // 1000)], 7.0))
+    finally:
+        tree.destroy()
+    return {"gbytes_per_s": 3 * n * 4 / best / 1e9, "ms": 1e3 * best, "mib": mib, "calls": k, "correct": ok}
+
+
+def roofline(s, ms_per_step: float, kernel_s: dict, triad_gbs: float | None) -> dict:
+    """Bytes per step, achieved GB/s and fraction of the triad, per kernel (from
+    ``kernel_s``, seconds per call of :func:`_kernel_times`) and for the whole step (from
+    ``ms_per_step``, the unsynchronised step)."""
+    kb = kernel_bytes(s)
+    n, nb = s.n, max(s.n_bonds, 1)
+    kernels = []
+    for name, b in kb.items():
+        t = kernel_s[name]
+        gbs = b["bytes"] / t / 1e9
+        kernels.append(
+            {
+                "kernel": name,
+                "bytes_per_step": b["bytes"],
+                "bytes_per_bond": b["bond"] / nb,
+                "bytes_per_particle": b["particle"] / n,
+                "ms": 1e3 * t,
+                "gbytes_per_s": gbs,
+                "fraction_of_triad": gbs / triad_gbs if triad_gbs else None,
+            }
+        )
+    total = sum(b["bytes"] for b in kb.values())
+    gbs = total / (ms_per_step * 1e-3) / 1e9
+    return {
+        "bytes_per_step": total,
+        "gbytes_per_s": gbs,
+        "fraction_of_triad": gbs / triad_gbs if triad_gbs else None,
+        "kernels_ms": 1e3 * sum(kernel_s.values()),
+        "kernels": kernels,
+    }
+
+
+def with_triad(roof: dict, triad_gbs: float | None) -> dict:
+    """``roof`` (of :func:`roofline`) with its fractions of ``triad_gbs`` [GB/s]."""
+    f = (lambda g: g / triad_gbs) if triad_gbs else (lambda g: None)
+    return {
+        **roof,
+        "fraction_of_triad": f(roof["gbytes_per_s"]),
+        "kernels": [{**k, "fraction_of_triad": f(k["gbytes_per_s"])} for k in roof["kernels"]],
+    }
+
+
 # --------------------------------------------------------------------------- timing
 
 
@@ -251,7 +495,9 @@ def _timed(s, n_steps: int) -> float:
     return (time.perf_counter() - t0) / n_steps
 
 
-def _result(s, best: float, construct_s: float, first_step_s: float, n_steps: int, repeats: int) -> dict:
+def _result(
+    s, best: float, construct_s: float, first_step_s: float, n_steps: int, repeats: int, kernel_s: dict, triad_gbs
+) -> dict:
     fb = field_bytes(s)
     e = s.energies()
     # a timing is only of the intact lattice: the perturbation must break no bond
@@ -263,46 +509,90 @@ def _result(s, best: float, construct_s: float, first_step_s: float, n_steps: in
         "steps": n_steps,
         "repeats": repeats,
         "field_bytes": sum(fb.values()),
+        "roofline": roofline(s, 1e3 * best, kernel_s, triad_gbs),
         "finite": bool(np.isfinite(e["strain"])),
         "broken_bonds": e["broken_bonds"],
     }
 
 
+def _best_kernel_times(samples) -> dict:
+    return {k: min(t[k] for t in samples) for k in samples[0]}
+
+
 def time_model(
-    spec, model: str, n_steps: int | None = None, repeats: int = 7, target_s: float = 0.1, max_steps: int = 200
+    spec,
+    model: str,
+    n_steps: int | None = None,
+    repeats: int = 7,
+    target_s: float = 0.1,
+    max_steps: int = 200,
+    triad_gbs: float | None = None,
 ) -> dict:
     """Time ``model`` on ``spec`` in the current Taichi runtime.
 
     ``compile_s``: Solver construction (allocation, upload) + first step, which JIT
     compiles every kernel; ``ms_per_step``: best over ``repeats`` of ``n_steps``
     steps (``None``: as many as take about ``target_s``, 1 to ``max_steps``). Short
-    repeats and their minimum: this VM's timings have bursts of other load.
+    repeats and their minimum: this VM's timings have bursts of other load. Then as many
+    repeats with each kernel timed alone (``_kernel_times``, best per kernel) for the
+    ``roofline`` (fractions of ``triad_gbs``, GB/s).
     """
     s, construct_s, first_step_s = _prepare(spec, model)
     if n_steps is None:
         one = _timed(s, 1)
         n_steps = int(min(max_steps, max(1, round(target_s / max(one, 1e-6)))))
     best = min(_timed(s, n_steps) for _ in range(repeats))
-    out = _result(s, best, construct_s, first_step_s, n_steps, repeats)
+    kt = _best_kernel_times([_kernel_times(s, n_steps) for _ in range(repeats)])
+    out = _result(s, best, construct_s, first_step_s, n_steps, repeats, kt, triad_gbs)
     del s
     return out
 
 
-def time_interleaved(spec, models, n_steps: int, repeats: int = 9) -> dict:
+def time_interleaved(spec, models, n_steps: int, repeats: int = 9, triad_gbs: float | None = None) -> dict:
     """``time_model`` for several models in one runtime, their repeats interleaved
-    (A, B, A, B, ...), so that a burst of load on the machine hits all of them."""
+    (A, B, A, B, ...), so that a burst of load on the machine hits all of them; then the
+    kernels timed alone, interleaved the same way."""
     prep = {m: _prepare(spec, m) for m in models}
     best = {m: float("inf") for m in models}
     for _ in range(repeats):
         for m in models:
             best[m] = min(best[m], _timed(prep[m][0], n_steps))
-    return {m: _result(prep[m][0], best[m], prep[m][1], prep[m][2], n_steps, repeats) for m in models}
+    kt = {m: [] for m in models}
+    for _ in range(repeats):
+        for m in models:
+            kt[m].append(_kernel_times(prep[m][0], n_steps))
+    return {
+        m: _result(prep[m][0], best[m], prep[m][1], prep[m][2], n_steps, repeats, _best_kernel_times(kt[m]), triad_gbs)
+        for m in models
+    }
 
 
-def run(nx=228, ny=76, m=3.0, steps=25, with_algorithm1=True, reference=True) -> dict:
+def _roofline_keys(res: dict, triad: dict | None) -> dict:
+    """The ``--json`` keys of the roofline for the models' results ``res`` (model -> result
+    of ``time_model``, None where not timed)."""
+    roof = {k: (v["roofline"] if v else None) for k, v in res.items()}
+    return {
+        "triad_gbytes_per_s": triad["gbytes_per_s"] if triad else None,
+        "triad": triad,
+        "bytes_per_step": {k: (r["bytes_per_step"] if r else None) for k, r in roof.items()},
+        "gbytes_per_s": {k: (r["gbytes_per_s"] if r else None) for k, r in roof.items()},
+        "fraction_of_triad": {k: (r["fraction_of_triad"] if r else None) for k, r in roof.items()},
+        "kernels": {k: (r["kernels"] if r else None) for k, r in roof.items()},
+    }
+
+
+def best_triad(*samples: dict) -> dict:
+    """The fastest of several triad measurements, with all their figures."""
+    best = max(samples, key=lambda t: t["gbytes_per_s"])
+    return {**best, "samples_gbytes_per_s": [t["gbytes_per_s"] for t in samples]}
+
+
+def run(nx=228, ny=76, m=3.0, steps=25, with_algorithm1=True, reference=True, triad_mib=TRIAD_MIB) -> dict:
     """The notched-beam lattice, the three kernels in the current runtime (plain
     ``bench``); with ``reference``, also the O(N) and bond-based kernels on the
-    lattice of the issue's numba and OpenCL figures (``reference_lattice``)."""
+    lattice of the issue's numba and OpenCL figures (``reference_lattice``). The triad
+    (``measure_triad``, ``triad_mib`` MiB per array) is measured before and after the
+    timings, the faster one kept, and each kernel's GB/s given as its fraction."""
     from .model import build_specimen
 
     spec = build_specimen(beam_scene(nx, ny, m))
@@ -313,22 +603,32 @@ def run(nx=228, ny=76, m=3.0, steps=25, with_algorithm1=True, reference=True) ->
         "arch": arch_name(),
         "precision": precision_name(),
     }
+    triad0 = measure_triad(triad_mib)
     ms, comp, mem = {}, {}, {}
-    res = time_interleaved(spec, ("cbpd", "bond_based"), steps)
+    res = time_interleaved(spec, ("cbpd", "bond_based"), steps, triad_gbs=triad0["gbytes_per_s"])
     if with_algorithm1:
-        res["algorithm1"] = time_model(spec, "algorithm1", 2, repeats=3)
+        res["algorithm1"] = time_model(spec, "algorithm1", 2, repeats=3, triad_gbs=triad0["gbytes_per_s"])
     else:
         ms["algorithm1"] = None
+        res["algorithm1"] = None
+    triad = best_triad(triad0, measure_triad(triad_mib))
+    for r in res.values():  # fractions of the better triad
+        if r:
+            r["roofline"] = with_triad(r["roofline"], triad["gbytes_per_s"])
     for model, r in res.items():
-        ms[model], comp[model], mem[model] = r["ms_per_step"], r["compile_s"], r["field_bytes"] / spec.n
+        if r:
+            ms[model], comp[model], mem[model] = r["ms_per_step"], r["compile_s"], r["field_bytes"] / spec.n
     out["ms_per_step"] = ms
     out["compile_s"] = comp
     out["bytes_per_particle"] = mem
     out["ratio_cbpd_over_bond_based"] = ms["cbpd"] / ms["bond_based"]
     out["speedup_over_algorithm1"] = ms["algorithm1"] / ms["cbpd"] if ms["algorithm1"] else None
+    out.update(_roofline_keys(res, triad))
+    out["bytes_ratio_cbpd_over_bond_based"] = out["bytes_per_step"]["cbpd"] / out["bytes_per_step"]["bond_based"]
     if reference:
         ref = build_specimen(beam_scene(nx, ny, m, family="le"))
-        rms = {k: v["ms_per_step"] for k, v in time_interleaved(ref, ("cbpd", "bond_based"), steps).items()}
+        rres = time_interleaved(ref, ("cbpd", "bond_based"), steps, triad_gbs=triad["gbytes_per_s"])
+        rms = {k: v["ms_per_step"] for k, v in rres.items()}
         out["reference_lattice"] = {
             "family": "le",
             "n_particles": ref.n,
@@ -337,6 +637,8 @@ def run(nx=228, ny=76, m=3.0, steps=25, with_algorithm1=True, reference=True) ->
             "reference_ms": dict(REFERENCE_MS),
             "ratio_cbpd_over_bond_based": rms["cbpd"] / rms["bond_based"],
             "ratio_over_numba": {k: v / REFERENCE_MS["numba bond-based"] for k, v in rms.items()},
+            "gbytes_per_s": {k: v["roofline"]["gbytes_per_s"] for k, v in rres.items()},
+            "fraction_of_triad": {k: v["roofline"]["fraction_of_triad"] for k, v in rres.items()},
         }
     return out
 
@@ -360,8 +662,12 @@ def run_case(
     target_s: float = 0.15,
     spec=None,
     mem_limit: int | None = None,
+    triad_mib: int = TRIAD_MIB,
 ):
-    """Yield one result dict per precision for a square lattice of ~ALL_SIZES[size] particles."""
+    """Yield one result dict per precision for a square lattice of ~ALL_SIZES[size] particles.
+
+    The triad (``measure_triad``) is measured in a fresh runtime before the case's kernels
+    and after them, the faster one kept for the roofline's fractions."""
     side = int(round(math.sqrt(ALL_SIZES[size])))
     t0 = time.perf_counter()
     if spec is None:
@@ -390,14 +696,17 @@ def run_case(
                 bytes_per_particle_estimated=True,
                 ms_per_step={k: None for k in MODELS},
                 compile_s={k: None for k in MODELS},
+                **_roofline_keys(dict.fromkeys(MODELS), None),
             )
             yield r
             continue
-        ms, comp, mem, steps, notes, jit = {}, {}, {}, {}, {}, {}
+        fresh_runtime(arch, prec)
+        triad0 = measure_triad(triad_mib)
+        ms, comp, mem, steps, notes, jit, res = {}, {}, {}, {}, {}, {}, {}
         for model in MODELS:
             why = algorithm1_skip(n, m) if model == "algorithm1" else None
             if why:
-                ms[model] = comp[model] = mem[model] = steps[model] = jit[model] = None
+                ms[model] = comp[model] = mem[model] = steps[model] = jit[model] = res[model] = None
                 notes[model] = why
                 continue
             fresh_runtime(arch, prec)
@@ -409,7 +718,9 @@ def run_case(
                 repeats=repeats,
                 target_s=target_s,
                 max_steps=(20 if m <= 3 else 2) if model == "algorithm1" else 200,
+                triad_gbs=triad0["gbytes_per_s"],
             )
+            res[model] = t
             ms[model], comp[model], steps[model] = t["ms_per_step"], t["compile_s"], t["steps"]
             mem[model] = t["field_bytes"] / n
             # the JIT of the three step kernels: first step less a warm step
@@ -423,8 +734,15 @@ def run_case(
             elif t["broken_bonds"]:
                 notes[model] = f"{t['broken_bonds']} bonds broke during the timed steps"
             gc.collect()
+        fresh_runtime(arch, prec)  # the last solver's fields freed
+        triad = best_triad(triad0, measure_triad(triad_mib))
+        for t in res.values():
+            if t:
+                t["roofline"] = with_triad(t["roofline"], triad["gbytes_per_s"])
         c = ms["cbpd"]
+        r.update(**_roofline_keys(res, triad))
         r.update(
+            bytes_ratio_cbpd_over_bond_based=r["bytes_per_step"]["cbpd"] / r["bytes_per_step"]["bond_based"],
             ms_per_step=ms,
             compile_s=comp,
             compile_detail=jit,
@@ -452,15 +770,60 @@ def run_all(
     arch: str = "cpu",
     repeats: int = 5,
     target_s: float = 0.15,
+    triad_mib: int = TRIAD_MIB,
 ):
     """Yield the result of every (size, m, precision) case, smallest first."""
     for size in sizes:
         for m in ms_:
-            yield from run_case(size, m, precisions, arch, repeats, target_s)
+            yield from run_case(size, m, precisions, arch, repeats, target_s, triad_mib=triad_mib)
             gc.collect()
 
 
 # --------------------------------------------------------------------------- output
+
+
+SHORT = {"cbpd": "CBPD O(N)", "bond_based": "bond-based", "algorithm1": "Algorithm 1"}
+
+
+def _pct(v):
+    return "-" if v is None else f"{100 * v:.0f}%"
+
+
+def roofline_lines(r: dict, indent: str = "") -> list[str]:
+    """The roofline table of a result of :func:`run` or :func:`run_case`: per kernel the
+    bytes per step (per directed bond and per particle), ms, GB/s and fraction of the triad;
+    per model the whole step (its unsynchronised ms/step)."""
+    t = r.get("triad") or {}
+    samples = ", ".join(f"{g:.1f}" for g in t.get("samples_gbytes_per_s", []))
+    lines = [
+        f"{indent}roofline: triad a = b + s c in Taichi, 3 x {t.get('mib', '?')} MiB f32: "
+        f"{_fmt(r.get('triad_gbytes_per_s'), '.1f')} GB/s (best of {samples or '-'})",
+        f"{indent}bytes per step from the field layout: each field once per kernel (neighbour gathers hit "
+        "cache on a lattice: not counted again), writes once (as the triad counts)",
+        f"{indent}{'model':<12}{'kernel':<14}{'B/bond':>7}{'B/part':>8}{'MB/step':>9}{'ms':>9}{'GB/s':>7}"
+        f"{'of triad':>9}",
+    ]
+    for model in ("bond_based", "cbpd", "algorithm1"):
+        ks = (r.get("kernels") or {}).get(model)
+        if not ks:
+            continue
+        for k in ks:
+            lines.append(
+                f"{indent}{SHORT[model]:<12}{k['kernel']:<14}{k['bytes_per_bond']:>7.1f}{k['bytes_per_particle']:>8.1f}"
+                f"{k['bytes_per_step'] / 1e6:>9.2f}{k['ms']:>9.3f}{k['gbytes_per_s']:>7.1f}"
+                f"{_pct(k['fraction_of_triad']):>9}"
+            )
+        bb = sum(k["bytes_per_bond"] for k in ks)
+        bp = sum(k["bytes_per_particle"] for k in ks)
+        lines.append(
+            f"{indent}{SHORT[model]:<12}{'whole step':<14}{bb:>7.1f}{bp:>8.1f}"
+            f"{r['bytes_per_step'][model] / 1e6:>9.2f}{r['ms_per_step'][model]:>9.3f}"
+            f"{r['gbytes_per_s'][model]:>7.1f}{_pct(r['fraction_of_triad'][model]):>9}"
+        )
+    br = r.get("bytes_ratio_cbpd_over_bond_based")
+    if br and r.get("ratio_cbpd_over_bond_based"):
+        lines.append(f"{indent}CBPD / bond-based: {br:.2f}x the bytes, {r['ratio_cbpd_over_bond_based']:.2f}x the time")
+    return lines
 
 
 def format_table(r: dict) -> str:
@@ -476,6 +839,8 @@ def format_table(r: dict) -> str:
         lines.append(f"{NAMES[k]:<28}{ms[k]:>10.3f}{ms[k] / ms['bond_based']:>15.2f}x")
     if r.get("speedup_over_algorithm1"):
         lines.append(f"O(N) kernel is {r['speedup_over_algorithm1']:.1f}x faster than Algorithm 1")
+    if r.get("kernels"):
+        lines += roofline_lines(r)
     ref = r.get("reference_lattice")
     if ref:
         rms = ref["ms_per_step"]
@@ -483,9 +848,12 @@ def format_table(r: dict) -> str:
             f"reference lattice ({ref['family']} family): {ref['n_particles']} particles, "
             f"{ref['n_bonds']} directed bonds"
         )
-        lines.append(f"{'kernel':<28}{'ms/step':>10}{'vs numba 1.36 ms':>18}")
+        lines.append(f"{'kernel':<28}{'ms/step':>10}{'vs numba 1.36 ms':>18}{'GB/s':>7}{'of triad':>9}")
         for k in ("bond_based", "cbpd"):
-            lines.append(f"{NAMES[k]:<28}{rms[k]:>10.3f}{ref['ratio_over_numba'][k]:>17.2f}x")
+            g, f = (ref.get("gbytes_per_s") or {}).get(k), (ref.get("fraction_of_triad") or {}).get(k)
+            lines.append(
+                f"{NAMES[k]:<28}{rms[k]:>10.3f}{ref['ratio_over_numba'][k]:>17.2f}x{_fmt(g, '7.1f')}{_pct(f):>9}"
+            )
         lines.append(f"O(N) / bond-based on this lattice: {ref['ratio_cbpd_over_bond_based']:.2f}x")
     return "\n".join(lines)
 
@@ -498,22 +866,30 @@ def table_header() -> str:
     return (
         f"{'particles':>10} {'m':>2} {'prec':>4} {'bonds':>11} {'B/part':>7} "
         f"{'cbpd ms':>9} {'bb ms':>9} {'alg1 ms':>9} {'cbpd/bb':>7} {'alg1/cbpd':>9} "
-        f"{'cbpd Mbond/s':>12} {'cbpd Mpart/s':>12} {'compile s':>10}"
+        f"{'cbpd Mbond/s':>12} {'cbpd Mpart/s':>12} {'compile s':>10} "
+        f"{'triad GB/s':>10} {'cbpd GB/s':>9} {'%triad':>6} {'bb GB/s':>7} {'%triad':>6} {'B ratio':>7}"
     )
 
 
-def table_row(r: dict) -> str:
+def table_row(r: dict, kernels: bool = True) -> str:
+    """One line of ``bench --all``; with ``kernels``, then the case's roofline table."""
     ms = r["ms_per_step"]
     if r.get("skipped"):
         return f"{r['n_particles']:>10} {r['m']:>2g} {r['precision']:>4} {r['n_bonds']:>11}  skipped: {r['skipped']}"
     bu, ps = r["bond_updates_per_s"]["cbpd"], r["particle_steps_per_s"]["cbpd"]
-    return (
+    g, f = r.get("gbytes_per_s") or {}, r.get("fraction_of_triad") or {}
+    line = (
         f"{r['n_particles']:>10} {r['m']:>2g} {r['precision']:>4} {r['n_bonds']:>11} "
         f"{r['bytes_per_particle']:>7.0f} {_fmt(ms['cbpd'], '9.3f')} {_fmt(ms['bond_based'], '9.3f')} "
         f"{_fmt(ms['algorithm1'], '9.2f')} {r['ratio_cbpd_over_bond_based']:>7.2f} "
         f"{_fmt(r['speedup_over_algorithm1'], '9.1f')} {bu / 1e6:>12.1f} {ps / 1e6:>12.2f} "
-        f"{r['compile_s']['cbpd']:>10.2f}"
+        f"{r['compile_s']['cbpd']:>10.2f} {_fmt(r.get('triad_gbytes_per_s'), '10.1f')} "
+        f"{_fmt(g.get('cbpd'), '9.1f')} {_pct(f.get('cbpd')):>6} {_fmt(g.get('bond_based'), '7.1f')} "
+        f"{_pct(f.get('bond_based')):>6} {_fmt(r.get('bytes_ratio_cbpd_over_bond_based'), '7.2f')}"
     )
+    if kernels and r.get("kernels"):
+        line = "\n".join([line, *roofline_lines(r, indent=" " * 11)])
+    return line
 
 
 def machine() -> str:

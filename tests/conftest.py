@@ -55,10 +55,26 @@ def pytest_collection_modifyitems(config, items):
         item.add_marker(tier or "untiered")
 
 
+def pytest_addoption(parser):
+    parser.addoption(
+        "--arch",
+        default="cpu",
+        choices=("cpu", "cuda"),
+        help="Taichi back end of the in-process tests (tools/gpu_check.sh runs the physics tier with cuda)",
+    )
+
+
 @pytest.fixture(scope="session", autouse=True)
-def taichi_cpu():
-    """The one place the test suite starts Taichi: CPU backend, f64."""
+def taichi_cpu(request):
+    """The one place the test suite starts Taichi: CPU backend (``--arch cuda``: CUDA), f64.
+    Taichi falls back to the CPU where CUDA does not start: that ends the session."""
+    import taichi as ti
+
     import cbpd_taichi
 
-    cbpd_taichi.init("cpu", "f64")
+    arch = request.config.getoption("arch")
+    cbpd_taichi.init(arch, "f64")
+    got = str(ti.lang.impl.current_cfg().arch).split(".")[-1]
+    if arch == "cuda" and got != "cuda":
+        pytest.exit(f"--arch cuda: Taichi started {got!r}, not CUDA", returncode=3)
     yield
