@@ -625,6 +625,9 @@ def run(nx=228, ny=76, m=3.0, steps=25, with_algorithm1=True, reference=True, tr
     out["speedup_over_algorithm1"] = ms["algorithm1"] / ms["cbpd"] if ms["algorithm1"] else None
     out.update(_roofline_keys(res, triad))
     out["bytes_ratio_cbpd_over_bond_based"] = out["bytes_per_step"]["cbpd"] / out["bytes_per_step"]["bond_based"]
+    # the same triad on arrays the size of the CBPD step's bytes (3 arrays): the bandwidth of
+    # the cache level that holds a lattice this small (the beam's ~40 MB stays in a large L3)
+    out["triad_footprint"] = measure_triad(max(1, math.ceil(out["bytes_per_step"]["cbpd"] / 3 / 2**20)))
     if reference:
         ref = build_specimen(beam_scene(nx, ny, m, family="le"))
         rres = time_interleaved(ref, ("cbpd", "bond_based"), steps, triad_gbs=triad["gbytes_per_s"])
@@ -819,6 +822,12 @@ def roofline_lines(r: dict, indent: str = "") -> list[str]:
             f"{indent}{SHORT[model]:<12}{'whole step':<14}{bb:>7.1f}{bp:>8.1f}"
             f"{r['bytes_per_step'][model] / 1e6:>9.2f}{r['ms_per_step'][model]:>9.3f}"
             f"{r['gbytes_per_s'][model]:>7.1f}{_pct(r['fraction_of_triad'][model]):>9}"
+        )
+    tf = r.get("triad_footprint")
+    if tf:
+        lines.append(
+            f"{indent}the triad on 3 x {tf['mib']} MiB, the CBPD step's bytes: {tf['gbytes_per_s']:.1f} GB/s "
+            "(where that is above the triad, the lattice runs from cache)"
         )
     br = r.get("bytes_ratio_cbpd_over_bond_based")
     if br and r.get("ratio_cbpd_over_bond_based"):

@@ -1,9 +1,16 @@
-"""The benchmark's lattices (timings themselves are never asserted)."""
+"""The benchmark's lattices, the roofline's byte counts and the GPU check's table (timings
+themselves are never asserted)."""
+
+import json
+from pathlib import Path
 
 import numpy as np
 
 from cbpd_taichi import bench
 from cbpd_taichi.model import build_specimen
+
+DATA = Path(__file__).parent / "data"
+ROOT = Path(__file__).parent.parent
 
 
 def test_square_specimen_is_the_scene_specimen():
@@ -113,8 +120,6 @@ def test_kernel_times_wrap_the_step_and_unwrap():
 def test_bench_json_carries_the_roofline():
     """A small ``bench``: the roofline keys, a positive triad, the whole step's bytes the sum
     of its kernels', GB/s = bytes / time, and the table printed."""
-    import json
-
     r = bench.run(nx=16, ny=10, steps=2, with_algorithm1=False, reference=False, triad_mib=4)
     r = json.loads(json.dumps(r))
     assert r["triad_gbytes_per_s"] > 0 and r["triad"]["correct"]
@@ -135,3 +140,65 @@ def test_bench_json_carries_the_roofline():
 def test_triad_is_positive_and_correct():
     t = bench.measure_triad(mib=2, repeats=2)
     assert t["gbytes_per_s"] > 0 and t["correct"] and t["mib"] == 2
+
+
+# --------------------------------------------------------------------------- tools/gpu_check.sh's table
+
+
+def test_gpu_peak_from_nvidia_smi():
+    """Peak bandwidth = 2 x max memory clock x bus width / 8 (double data rate): the H100 SXM
+    (5120 bit, 2619 MHz) 3.35 TB/s, the PCIe one (1593 MHz) 2.04 TB/s; a card that reports
+    no clock falls back to the known table, the PCIe H100 not taken for the SXM one."""
+    from tools import gpu_table
+
+    cards = gpu_table.parse_smi("NVIDIA H100 80GB HBM3, 5120, 2619\nNVIDIA H100 PCIe, 5120, 1593\n")
+    assert abs(cards[0]["peak_gbs"] - 2 * 2619e6 * 640 / 1e9) < 1e-6 and round(cards[0]["peak_gbs"]) == 3352
+    assert round(cards[1]["peak_gbs"]) == 2039 and cards[1]["known_gbs"] == 2000
+    na = gpu_table.parse_smi("NVIDIA H100 PCIe, [N/A], [N/A]\nNVIDIA H200, [N/A], [N/A]\nSome GPU, [N/A], [N/A]")
+    assert [c["peak_gbs"] for c in na] == [2000.0, 4800.0, None]
+    assert na[0]["peak_from"] == "known cards"
+
+
+def test_gpu_table_on_a_saved_row(tmp_path, capsys):
+    """The table of a saved ``bench --all --json`` row (tests/data/bench_all_row.jsonl, a CPU
+    run) read as if from a card of 2 x the triad: bond updates per second = bonds / time,
+    the fractions of the triad as bench gave them and of the peak computed here; the run's
+    arch is checked (the row ran on x64, so --expect-arch cuda fails)."""
+    from tools import gpu_table
+
+    src = DATA / "bench_all_row.jsonl"
+    row = json.loads(src.read_text().splitlines()[0])
+    peak = 2 * row["triad_gbytes_per_s"]
+    rows = tmp_path / "rows.jsonl"
+    rows.write_text("[Taichi] a banner line\n" + src.read_text())
+    assert gpu_table.main([str(rows), "--peak-gbs", str(peak)]) == 0
+    out = capsys.readouterr().out
+    cb = [ln for ln in out.splitlines() if "CBPD O(N)" in ln and "whole step" in ln]
+    assert len(cb) == 1
+    cells = cb[0].split()
+    ms = row["ms_per_step"]["cbpd"]
+    g = row["gbytes_per_s"]["cbpd"]
+    assert float(cells[-5]) == round(ms, 3)
+    assert float(cells[-4]) == round(row["n_bonds"] / (ms * 1e-3) / 1e9, 2)
+    assert cells[-2] == f"{100 * row['fraction_of_triad']['cbpd']:.0f}%"
+    assert cells[-1] == f"{100 * g / peak:.0f}%"
+    for k in row["kernels"]["cbpd"]:
+        assert k["kernel"] in out
+    assert gpu_table.main([str(rows), "--peak-gbs", "1000", "--expect-arch", "cuda"]) == 1
+    assert gpu_table.main([str(rows), "--peak-gbs", "1000", "--expect-arch", row["arch"]]) == 0
+
+
+def test_gpu_check_script_is_strict_and_timed():
+    """tools/gpu_check.sh: bash, set -euo pipefail, every step under timeout, limits adding up
+    to under 10 minutes, the tests and the bench on CUDA."""
+    import re
+
+    text = (ROOT / "tools" / "gpu_check.sh").read_text()
+    assert text.startswith("#!/usr/bin/env bash") and "set -euo pipefail" in text
+    limits = dict(re.findall(r"\b(T_[A-Z]+)=(\d+)", text))
+    assert sum(int(v) for v in limits.values()) < 600, limits
+    code = [ln for ln in text.splitlines() if not ln.lstrip().startswith("#")]
+    cmds = [ln for ln in code if re.search(r'"\$PY" -(m|c) |nvidia-smi --query|tools/gpu_table', ln)]
+    assert len(cmds) >= 7 and all(re.search(r'timeout "\$(T_[A-Z]+)"', ln) for ln in cmds), cmds
+    assert {re.search(r'timeout "\$(T_[A-Z]+)"', ln).group(1) for ln in cmds} == set(limits)
+    assert "--arch cuda" in text and "bench --all --arch cuda --json" in text
