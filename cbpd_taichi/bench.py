@@ -534,15 +534,17 @@ def time_model(
     compiles every kernel; ``ms_per_step``: best over ``repeats`` of ``n_steps``
     steps (``None``: as many as take about ``target_s``, 1 to ``max_steps``). Short
     repeats and their minimum: this VM's timings have bursts of other load. Then as many
-    repeats with each kernel timed alone (``_kernel_times``, best per kernel) for the
-    ``roofline`` (fractions of ``triad_gbs``, GB/s).
+    repeats (2 where a repeat lasts over a second) with each kernel timed alone
+    (``_kernel_times``, best per kernel) for the ``roofline`` (fractions of ``triad_gbs``, GB/s).
     """
     s, construct_s, first_step_s = _prepare(spec, model)
     if n_steps is None:
         one = _timed(s, 1)
         n_steps = int(min(max_steps, max(1, round(target_s / max(one, 1e-6)))))
     best = min(_timed(s, n_steps) for _ in range(repeats))
-    kt = _best_kernel_times([_kernel_times(s, n_steps) for _ in range(repeats)])
+    # the kernels alone: as many repeats, 2 where a repeat takes over a second (Algorithm 1)
+    k_repeats = repeats if best * n_steps < 1.0 else min(repeats, 2)
+    kt = _best_kernel_times([_kernel_times(s, n_steps) for _ in range(k_repeats)])
     out = _result(s, best, construct_s, first_step_s, n_steps, repeats, kt, triad_gbs)
     del s
     return out
