@@ -32,7 +32,10 @@ T_SMI=20 T_DEPS=20 T_PIP=90 T_IMPORT=30 T_TESTS=120 T_BENCH=280 T_TABLE=20
 cd "$ROOT"
 status=0
 step() { echo; echo "=== $* ($(date +%H:%M:%S))"; }
-fail() { echo "!!! $1 failed (exit $2)"; [ "$status" -ne 0 ] || status="$2"; }
+fail() {
+    if [ "$2" -eq 124 ]; then echo "!!! $1 timed out"; else echo "!!! $1 failed (exit $2)"; fi
+    [ "$status" -ne 0 ] || status="$2"
+}
 
 step "1/5 the card"
 if timeout "$T_SMI" nvidia-smi --query-gpu=name,memory.bus_width,clocks.max.memory --format=csv,noheader,nounits \
@@ -67,7 +70,7 @@ if timeout "$T_TESTS" "$PY" -m pytest -m "$TESTS" --arch cuda -p no:cacheprovide
     --junitxml="$OUTDIR/tests.xml" 2>&1 | tee "$OUTDIR/tests.log" | tail -n 25; then
     :
 else
-    fail "tests (124: timed out)" "${PIPESTATUS[0]}"
+    fail "tests" "${PIPESTATUS[0]}"
 fi
 
 step "4/5 bench --all --arch cuda --json $BENCH_EXTRA"
@@ -76,7 +79,7 @@ if timeout "$T_BENCH" "$PY" -m cbpd_taichi bench --all --arch cuda --json $BENCH
     >"$OUTDIR/bench_all.jsonl" 2>"$OUTDIR/bench_all.err"; then
     echo "$(grep -c '^{' "$OUTDIR/bench_all.jsonl" || true) rows"
 else
-    fail "bench (124: timed out)" $?
+    fail "bench" $?
     tail -n 5 "$OUTDIR/bench_all.err" || true
 fi
 
