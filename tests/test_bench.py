@@ -1,9 +1,16 @@
-"""The benchmark's lattices (timings themselves are never asserted)."""
+"""The benchmark's lattices, the roofline's byte counts and the GPU check's table (timings
+themselves are never asserted)."""
+
+import json
+from pathlib import Path
 
 import numpy as np
 
 from cbpd_taichi import bench
 from cbpd_taichi.specimen import build_specimen
+
+DATA = Path(__file__).parent / "data"
+ROOT = Path(__file__).parent.parent
 
 
 def test_square_specimen_is_the_scene_specimen():
@@ -24,3 +31,174 @@ def test_reference_lattice_has_the_issue_bond_count():
     """The lattice of the numba / OpenCL yardstick: 228 x 76, delta = 3 dx, |xi| <= delta."""
     spec = build_specimen(bench.beam_scene(family="le"))
     assert spec.family.n_bonds == bench.REFERENCE_BONDS
+
+
+# --------------------------------------------------------------------------- roofline
+
+
+def _solver(model, nx=9, ny=7, m=3.0):
+    from cbpd_taichi.solver import Solver
+
+    spec = bench.square_specimen(nx, ny, m)
+    return Solver(spec, 0.5 * spec.material.stable_dt(), model=model)
+
+
+def test_field_bytes_include_the_parts_once():
+    """The fields of the solver's parts count, by "part.name", and a field two of them hold
+    (the loads' ``X`` is the solver's) once: each entry is the bytes of its NumPy copy."""
+    s = _solver("cbpd")
+    fb = bench.field_bytes(s)
+    for name in ("u", "m.fs", "loads.vgroup", "loads.bamp", "adr.lam", "adr.nd"):
+        assert name in fb, name
+    assert "X" in fb and "loads.X" not in fb
+    fields = bench.solver_fields(s)
+    assert len({id(f) for f in fields.values()}) == len(fields)
+    for name, f in fields.items():
+        assert fb[name] == f.to_numpy().nbytes, name
+    n, nb = s.n, s.n_bonds
+    # what the parts add: fs (n, 2) f64; loads: vgroup, bgroup i32, vmask, vamp, bamp (n, 2), brad f64,
+    # gtype i32 and gpar (1, 4) f64 for the one (empty) group; ADR: lam f64, fcur, fold, nd (n, 2) f64
+    parts = 16 * n + (4 + 4 + 3 * 16 + 8) * n + 4 + 32 + (8 + 3 * 16) * n
+    own = sum(v for k, v in fb.items() if "." not in k)
+    assert sum(fb.values()) == own + parts
+    assert own > 37 * nb  # col, wgt, xi, ilen, rev, state per directed bond
+
+
+def test_kernel_bytes_equal_a_count_by_hand():
+    """Bytes per step of each kernel, counted here from the kernels' code for a tiny f64
+    lattice: per directed bond state u8, col i32, xi 2 f64, ilen f64, wgt f32; per particle
+    the fields each kernel reads and writes (a read-modify-write twice, a neighbour gather
+    not again, row_ptr n + 1 entries)."""
+    assert bench.precision_name() == "f64"
+    r = 8
+    for model in ("cbpd", "bond_based", "algorithm1"):
+        s = _solver(model)
+        n, nb = s.n, s.n_bonds
+        rp = 4 * (n + 1)
+        vec, vec4 = 2 * r, 4 * r
+        # the solver's part of the force kernel: u, diss rw, vol, bgroup, v rw, work rw,
+        # bext rw, acc, vgroup
+        fk = vec + 2 * 8 + r + 4 + 2 * vec + 2 * 8 + 2 * vec + vec + 4
+        bond_all = 1 + 4 + 2 * r + r + 4
+        got = {k: v["bytes"] for k, v in bench.kernel_bytes(s).items()}
+        if model == "cbpd":
+            assert not s.stretch_pair
+            want = {
+                # bonds; row_ptr; u, Sp read, A, fs written
+                "m._sums": nb * bond_all + rp + n * (vec + vec4 + vec4 + vec),
+                # bonds without ilen; + A, fs read, Sp written, u2 (the drift) written
+                "_forces_kick": nb * (1 + 4 + 2 * r + 4) + rp + n * (fk + vec4 + vec + vec4 + vec),
+            }
+        elif model == "bond_based":
+            # + u2 and vh2 (the drift's displacement and half-step velocity) written
+            want = {"_forces_kick": nb * bond_all + rp + n * (fk + vec + vec)}
+        else:
+            want = {
+                "_kick_drift": n * (2 * vec + vec + 4 + 2 * vec),  # v rw, acc, vgroup, u rw
+                "m._pairs": nb * (1 + 4 + 4 + r + r) + rp + n * (vec + vec),  # g, q written; X, u
+                "_forces_kick": nb * (bond_all + 4 + r + r) + rp + n * fk,  # + rev, g, q read
+            }
+        assert got == want, model
+        assert list(got) == list(bench.kernel_traffic(s))
+
+
+def test_kernel_times_wrap_the_step_and_unwrap():
+    """``_kernel_times`` times each kernel of the table once per step and leaves the solver
+    as it was: the same displacement as plain steps, no instance attributes left."""
+    a, b = _solver("cbpd"), _solver("cbpd")
+    rng = np.random.default_rng(1)
+    u0 = 1e-8 * rng.standard_normal((a.n, 2))
+    a.set_displacement(u0)
+    b.set_displacement(u0)
+    t = bench._kernel_times(a, 3)
+    b.step(3)
+    assert set(t) == {"m._sums", "_forces_kick"} and all(v > 0 for v in t.values())
+    assert "_forces_kick" not in vars(a) and "_sums" not in vars(a.m)
+    assert a.n_steps == 3 and np.array_equal(a.displacements(), b.displacements())
+
+
+def test_bench_json_carries_the_roofline():
+    """A small ``bench``: the roofline keys, a positive triad, the whole step's bytes the sum
+    of its kernels', GB/s = bytes / time, and the table printed."""
+    r = bench.run(nx=16, ny=10, steps=2, with_algorithm1=False, reference=False, triad_mib=4)
+    r = json.loads(json.dumps(r))
+    assert r["triad_gbytes_per_s"] > 0 and r["triad"]["correct"]
+    for model in ("cbpd", "bond_based"):
+        ks = r["kernels"][model]
+        assert r["bytes_per_step"][model] == sum(k["bytes_per_step"] for k in ks) > 0
+        g = r["bytes_per_step"][model] / (r["ms_per_step"][model] * 1e-3) / 1e9
+        assert np.isclose(r["gbytes_per_s"][model], g)
+        assert np.isclose(r["fraction_of_triad"][model], g / r["triad_gbytes_per_s"])
+        for k in ks:
+            assert np.isclose(k["gbytes_per_s"], k["bytes_per_step"] / (k["ms"] * 1e-3) / 1e9)
+    assert [k["kernel"] for k in r["kernels"]["cbpd"]] == ["m._sums", "_forces_kick"]
+    assert r["kernels"]["algorithm1"] is None and r["bytes_per_step"]["algorithm1"] is None
+    text = bench.format_table(r)
+    assert "roofline" in text and "m._sums" in text and "of triad" in text
+
+
+def test_triad_is_positive_and_correct():
+    t = bench.measure_triad(mib=2, repeats=2)
+    assert t["gbytes_per_s"] > 0 and t["correct"] and t["mib"] == 2
+
+
+# --------------------------------------------------------------------------- tools/gpu_check.sh's table
+
+
+def test_gpu_peak_from_nvidia_smi():
+    """Peak bandwidth = 2 x max memory clock x bus width / 8 (double data rate): the H100 SXM
+    (5120 bit, 2619 MHz) 3.35 TB/s, the PCIe one (1593 MHz) 2.04 TB/s; a card that reports
+    no clock falls back to the known table, the PCIe H100 not taken for the SXM one."""
+    from tools import gpu_table
+
+    cards = gpu_table.parse_smi("NVIDIA H100 80GB HBM3, 5120, 2619\nNVIDIA H100 PCIe, 5120, 1593\n")
+    assert abs(cards[0]["peak_gbs"] - 2 * 2619e6 * 640 / 1e9) < 1e-6 and round(cards[0]["peak_gbs"]) == 3352
+    assert round(cards[1]["peak_gbs"]) == 2039 and cards[1]["known_gbs"] == 2000
+    na = gpu_table.parse_smi("NVIDIA H100 PCIe, [N/A], [N/A]\nNVIDIA H200, [N/A], [N/A]\nSome GPU, [N/A], [N/A]")
+    assert [c["peak_gbs"] for c in na] == [2000.0, 4800.0, None]
+    assert na[0]["peak_from"] == "known cards"
+
+
+def test_gpu_table_on_a_saved_row(tmp_path, capsys):
+    """The table of a saved ``bench --all --json`` row (tests/data/bench_all_row.jsonl, a CPU
+    run) read as if from a card of 2 x the triad: bond updates per second = bonds / time,
+    the fractions of the triad as bench gave them and of the peak computed here; the run's
+    arch is checked (the row ran on x64, so --expect-arch cuda fails)."""
+    from tools import gpu_table
+
+    src = DATA / "bench_all_row.jsonl"
+    row = json.loads(src.read_text().splitlines()[0])
+    peak = 2 * row["triad_gbytes_per_s"]
+    rows = tmp_path / "rows.jsonl"
+    rows.write_text("[Taichi] a banner line\n" + src.read_text())
+    assert gpu_table.main([str(rows), "--peak-gbs", str(peak)]) == 0
+    out = capsys.readouterr().out
+    cb = [ln for ln in out.splitlines() if "CBPD O(N)" in ln and "whole step" in ln]
+    assert len(cb) == 1
+    cells = cb[0].split()
+    ms = row["ms_per_step"]["cbpd"]
+    g = row["gbytes_per_s"]["cbpd"]
+    assert float(cells[-5]) == round(ms, 3)
+    assert float(cells[-4]) == round(row["n_bonds"] / (ms * 1e-3) / 1e9, 2)
+    assert cells[-2] == f"{100 * row['fraction_of_triad']['cbpd']:.0f}%"
+    assert cells[-1] == f"{100 * g / peak:.0f}%"
+    for k in row["kernels"]["cbpd"]:
+        assert k["kernel"] in out
+    assert gpu_table.main([str(rows), "--peak-gbs", "1000", "--expect-arch", "cuda"]) == 1
+    assert gpu_table.main([str(rows), "--peak-gbs", "1000", "--expect-arch", row["arch"]]) == 0
+
+
+def test_gpu_check_script_is_strict_and_timed():
+    """tools/gpu_check.sh: bash, set -euo pipefail, every step under timeout, limits adding up
+    to under 10 minutes, the tests and the bench on CUDA."""
+    import re
+
+    text = (ROOT / "tools" / "gpu_check.sh").read_text()
+    assert text.startswith("#!/usr/bin/env bash") and "set -euo pipefail" in text
+    limits = dict(re.findall(r"\b(T_[A-Z]+)=(\d+)", text))
+    assert sum(int(v) for v in limits.values()) < 600, limits
+    code = [ln for ln in text.splitlines() if not ln.lstrip().startswith("#")]
+    cmds = [ln for ln in code if re.search(r'"\$PY" -(m|c) |nvidia-smi --query|tools/gpu_table', ln)]
+    assert len(cmds) >= 7 and all(re.search(r'timeout "\$(T_[A-Z]+)"', ln) for ln in cmds), cmds
+    assert {re.search(r'timeout "\$(T_[A-Z]+)"', ln).group(1) for ln in cmds} == set(limits)
+    assert "--arch cuda" in text and "bench --all --arch cuda --json" in text
