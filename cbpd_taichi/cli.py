@@ -676,6 +676,7 @@ def main(argv=None) -> int:
     argv = [a for a in argv if a != "--verbose"]
     if verbose:
         os.environ["CBPD_VERBOSE"] = "1"  # read by init(), also in sweep workers
+        os.environ["ENABLE_TAICHI_HEADER_PRINT"] = "1"
     else:
         os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "0")  # Taichi's import banner
     args = build_parser().parse_args(argv)

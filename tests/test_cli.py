@@ -324,9 +324,17 @@ def test_frames_and_frame_every_flags(tmp_path):
     base = ("scene", DATA / "tiny.yaml", "--t-end", "1.2e-6", "--no-render", "--quiet", "--out")
     r = cli(*base, tmp_path / "n", "--frames", "2")
     assert r.returncode == 0, r.stderr
-    assert len(list((tmp_path / "n" / "states").glob("state_*.npz"))) == 3  # t = 0 and 2 frames
     cfg = yaml.safe_load((tmp_path / "n" / "config.yaml").read_text())
     assert cfg["output"]["frames"] == 2 and "frame_every" not in cfg["output"]
+    # the same states as the scene key itself, and fewer than the file's 3 frames
+    r = cli(*base, tmp_path / "s", "--set", "output.frames=2")
+    r3 = cli(*base, tmp_path / "3")
+    assert r.returncode == 0 and r3.returncode == 0, r.stderr + r3.stderr
+
+    def times(d):
+        return [float(np.load(p)["t"]) for p in sorted((tmp_path / d / "states").glob("state_*.npz"))]
+
+    assert times("n") == times("s") and len(times("n")) < len(times("3"))
     r = cli(*base, tmp_path / "e", "--frame-every", "3e-7")
     assert r.returncode == 0, r.stderr
     cfg = yaml.safe_load((tmp_path / "e" / "config.yaml").read_text())

@@ -16,7 +16,7 @@ import pytest
 from matplotlib.colors import to_rgb
 from matplotlib.image import imread
 
-from cbpd_taichi import plots, run, sweep
+from cbpd_taichi import plots, run, schema
 
 DATA = Path(__file__).parent / "data"
 NOTCHED = DATA / "notched.yaml"
@@ -69,7 +69,7 @@ def is_picture(path, colours=("C0", "C1")):
 def run_here(scene_path, run_dir, sets=(), record=True):
     """A run in this process (the session's Taichi), as the runner would do it with the crack
     record of plots.save_crack_record."""
-    sc = sweep.load_scene(scene_path, list(sets))
+    sc = schema.load(scene_path, list(sets))
     r = run.Runner(sc, run_dir, quiet=True)
     r.run()
     if record:
@@ -79,10 +79,15 @@ def run_here(scene_path, run_dir, sets=(), record=True):
 
 @pytest.fixture(scope="module")
 def notched(tmp_path_factory):
-    """A run folder as a user makes it (no crack record: the history and the states alone)."""
+    """A run folder as a user makes it, less its crack record (the history and the states alone:
+    the fallback of folders written before the runner saved cracks.npz)."""
     out = tmp_path_factory.mktemp("plots") / "notched"
     r = cli("scene", NOTCHED, "--out", out, "--no-render", "--quiet")
     assert r.returncode == 0, r.stderr
+    # the runner writes the record and both plots at the end of a run
+    assert (out / plots.CRACK_RECORD).is_file()
+    assert {p.name for p in (out / "plots").glob("*.png")} == {"energies.png", "crack.png"}
+    (out / plots.CRACK_RECORD).unlink()
     return out
 
 
