@@ -6,9 +6,24 @@ loads and waves against independent statements), ``scenes`` (specimen-scale runs
 references and the README's figures) and ``cli`` (the command line, run folders,
 interruption, sweeps). ``slow`` marks tests of over ~10 s; ``python -m pytest -m "not slow"``
 is the quick loop.
+
+``CBPD_TI_DEBUG=1`` starts Taichi with ``debug=True`` instead: every field access is
+bounds-checked (an out-of-bounds index raises ``TaichiAssertionError``) and integer
+arithmetic is checked for overflow (printed as "... overflow detected"). The debug tier,
+tests/test_debug_bounds.py, runs the kernel tests that way in a separate pytest process.
 """
 
+import os
+
 import pytest
+
+DEBUG_ENV = "CBPD_TI_DEBUG"
+
+
+def taichi_debug() -> bool:
+    """True when the session is to run Taichi in debug mode (``CBPD_TI_DEBUG=1``)."""
+    return os.environ.get(DEBUG_ENV, "").strip().lower() in ("1", "true", "yes", "on")
+
 
 TIERS = {
     "unit": (
@@ -21,6 +36,7 @@ TIERS = {
         "test_view.py",
     ),
     "physics": (
+        "test_debug_bounds.py",
         "test_discretisation.py",
         "test_failure.py",
         "test_kernels.py",
@@ -55,8 +71,12 @@ def pytest_collection_modifyitems(config, items):
 
 @pytest.fixture(scope="session", autouse=True)
 def taichi_cpu():
-    """The one place the test suite starts Taichi: CPU backend, f64."""
+    """The one place the test suite starts Taichi: CPU backend, f64; with ``CBPD_TI_DEBUG=1``
+    in debug mode (bounds and overflow checks, see the module docstring)."""
     import cbpd_taichi
 
-    cbpd_taichi.init("cpu", "f64")
+    if taichi_debug():
+        cbpd_taichi.init("cpu", "f64", debug=True)
+    else:
+        cbpd_taichi.init("cpu", "f64")
     yield
