@@ -39,6 +39,7 @@ TIERS = {
         "test_debug_bounds.py",
         "test_discretisation.py",
         "test_failure.py",
+        "test_field_layout.py",
         "test_kernels.py",
         "test_loads.py",
         "test_material.py",
