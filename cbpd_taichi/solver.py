@@ -110,18 +110,31 @@ def _wrap1(a):
     return a - ti.select(a > PI, 2.0 * PI, 0.0) + ti.select(a <= -PI, 2.0 * PI, 0.0)
 
 
+_BYTES = {ti.u8: 1, ti.i32: 4, ti.f32: 4, ti.f64: 8}
+
+
+def _aligned(n: int, dtype) -> int:
+    """Elements to allocate for a scalar field of n elements of ``dtype`` so that its byte size
+    is a multiple of 8. Taichi 1.7's SPIR-V back ends (Vulkan, Metal, OpenGL) lay the fields
+    of an SNode tree out sorted by byte size and packed without alignment padding, and address
+    an element of s bytes at s * floor(offset / s): a field after one of a byte size that is
+    not a multiple of 8 starts early and overlaps it (tools/repro_vulkan_f64.py). With every
+    field a multiple of 8 bytes every offset is aligned. The CPU back end aligns each field
+    itself; there this only adds a few unused elements."""
+    k = 8 // _BYTES[dtype]
+    return -(-n // k) * k
+
+
 def _spirv_arch() -> bool:
     return str(ti.lang.impl.current_cfg().arch).split(".")[-1] in ("vulkan", "metal", "opengl", "gles")
 
 
 def backend_problem(model: str) -> str | None:
     """Why ``model`` cannot run on the started Taichi back end and precision (None: it can)."""
-    if model == "cbpd" and _spirv_arch() and ti.lang.impl.get_runtime().default_fp == ti.f64:
+    if model == "algorithm1" and _spirv_arch() and ti.lang.impl.get_runtime().default_fp == ti.f64:
         return (
-            "the O(N) conjugated-bond kernel in f64 on a SPIR-V back end (Vulkan, Metal, OpenGL) gives "
-            "wrong forces with Taichi 1.7 (measured: 7 % off on Mesa's Vulkan, where bond-based PD in f64 "
-            "and the O(N) kernel in f32 agree with the CPU). Fix: --precision f32 on this back end, or "
-            "--arch cuda (or cpu) for f64."
+            "the Algorithm-1 reference kernel needs acos in f64, which Taichi's SPIR-V back ends (Vulkan, "
+            "Metal, OpenGL) do not have. Fix: --precision f32 on this back end, or --arch cuda (or cpu) for f64."
         )
     return None
 
@@ -187,26 +200,29 @@ class Solver:
         self.u = ti.Vector.field(2, r, n)
         self.v = ti.Vector.field(2, r, n)
         self.acc = ti.Vector.field(2, r, n)
-        self.vol = ti.field(r, n)
-        self.row_ptr = ti.field(ti.i32, n + 1)
-        self.col = ti.field(ti.i32, max(nb, 1))
+        # scalar fields: allocated with a multiple of 8 bytes (``_aligned``; the extra
+        # elements are never read); ``_put`` and ``_len`` keep their NumPy views at n (n_bonds)
+        nbb = max(nb, 1)
+        self.vol = self._scalar(r, n)
+        self.row_ptr = self._scalar(ti.i32, n + 1)
+        self.col = self._scalar(ti.i32, nbb)
         # neighbour volumes in f32 (the step is memory bound; the same values serve
         # energy, forces and calibration checks, so they stay consistent)
-        self.wgt = ti.field(ti.f32, max(nb, 1))
+        self.wgt = self._scalar(ti.f32, nbb)
         # reference bond vectors xi = X_j - X_i [m] (a contiguous load instead of a
         # gather of X_j in the bond loops) and their inverse lengths 1 / |xi| [1/m]
         self.xi = ti.Vector.field(2, r, max(nb, 1))
-        self.ilen = ti.field(r, max(nb, 1))
-        self.rev = ti.field(ti.i32, max(nb, 1))
+        self.ilen = self._scalar(r, nbb)
+        self.rev = self._scalar(ti.i32, nbb)
         # bond state: 0 broken, 1 intact, 3 intact and unbreakable (an end in a no-fail
         # zone), 2 broken during the current kernel (its energy not yet booked)
-        self.state = ti.field(ti.u8, max(nb, 1))
+        self.state = self._scalar(ti.u8, nbb)
         # packed per-particle angle state, one gather per neighbour:
         # A = (S0, S1, S2, psi) of this step; Sp = (S0, S1, S2) of the previous step in
         # the current psi frame, and psi
         self.A = ti.Vector.field(4, r, n)
         self.Sp = ti.Vector.field(4, r, n)
-        self.W = ti.field(r, n)
+        self.W = self._scalar(r, n)
         # within a step (O(N) model): the stretch force density of the first bond pass
         # [N/m^3], read by the second
         self.fs = ti.Vector.field(2, r, n if self.model == "cbpd" else 1)
@@ -215,58 +231,70 @@ class Solver:
         self.u2 = ti.Vector.field(2, r, n if self.model != "algorithm1" else 1)
         self.work = ti.field(ti.f64, n)
         self.diss = ti.field(ti.f64, n)
-        # per particle, 1 = may break: the kernels read the bond state codes instead, but
-        # removing this field (or padding ``state``) makes the Vulkan f32 run diverge, a
-        # field-layout effect of Taichi 1.7's SPIR-V back end (likely also behind the f64
-        # problem of ``backend_problem``); it stays until that is understood
-        self.breakable = ti.field(ti.u8, n)
-        self.damage_f = ti.field(r, n)
+        self.damage_f = self._scalar(r, n)
         # boundary conditions (see Specimen)
-        self.vgroup = ti.field(ti.i32, n)
+        self.vgroup = self._scalar(ti.i32, n)
         self.vmask = ti.Vector.field(2, r, n)
         self.vamp = ti.Vector.field(2, r, n)
-        self.bgroup = ti.field(ti.i32, n)
+        self.bgroup = self._scalar(ti.i32, n)
         self.bamp = ti.Vector.field(2, r, n)
-        self.brad = ti.field(r, n)
+        self.brad = self._scalar(r, n)
         self.bext = ti.Vector.field(2, r, n)
         ng = max(len(spec.groups), 1)
-        self.gtype = ti.field(ti.i32, ng)
+        self.gtype = self._scalar(ti.i32, ng)
         self.gpar = ti.Vector.field(4, r, ng)  # t1, tau, centre x, centre y
-        self.lam = ti.field(r, n)  # ADR fictitious density per unit volume / dt^2
+        self.lam = self._scalar(r, n)  # ADR fictitious density per unit volume / dt^2
         self.fcur = ti.Vector.field(2, r, n)
         self.fold = ti.Vector.field(2, r, n)
         self.adr_nd = ti.Vector.field(2, ti.f64, n)
         if self.model == "algorithm1":
-            self.g_alg = ti.field(r, max(nb, 1))
-            self.q_alg = ti.field(r, max(nb, 1))
+            self.g_alg = self._scalar(r, nbb)
+            self.q_alg = self._scalar(r, nbb)
         self._vec = vec
         self._upload()
 
     # ------------------------------------------------------------------ setup
+    def _scalar(self, dtype, n: int):
+        """A scalar field of n elements, allocated with ``_aligned(n, dtype)``."""
+        f = ti.field(dtype, _aligned(n, dtype))
+        self._len = getattr(self, "_len", {})
+        self._len[id(f)] = n
+        return f
+
+    def _put(self, fld, a: np.ndarray):
+        """``fld.from_numpy(a)`` for a field that may have more elements than ``a`` (``_scalar``)."""
+        m = fld.shape[0]
+        if a.shape[0] < m:
+            a = np.concatenate([a, np.zeros((m - a.shape[0], *a.shape[1:]), a.dtype)])
+        fld.from_numpy(np.ascontiguousarray(a))
+
+    def _get(self, fld) -> np.ndarray:
+        """``fld.to_numpy()`` cut to the field's n (``_scalar``)."""
+        return fld.to_numpy()[: self._len.get(id(fld), fld.shape[0])]
+
     def _upload(self):
         s, f = self.spec, self.spec.family
         rt = np.float64 if self.real == ti.f64 else np.float32
         self.X.from_numpy(s.x.astype(rt))
-        self.vol.from_numpy(s.vol.astype(rt))
-        self.row_ptr.from_numpy(f.row_ptr.astype(np.int32))
+        self._put(self.vol, s.vol.astype(rt))
+        self._put(self.row_ptr, f.row_ptr.astype(np.int32))
         if self.n_bonds:
-            self.col.from_numpy(f.col.astype(np.int32))
-            self.wgt.from_numpy((f.beta * s.vol[f.col]).astype(np.float32))
+            self._put(self.col, f.col.astype(np.int32))
+            self._put(self.wgt, (f.beta * s.vol[f.col]).astype(np.float32))
             xi = s.x[f.col] - s.x[f.rows()]
             self.xi.from_numpy(xi.astype(rt))
-            self.ilen.from_numpy((1.0 / np.sqrt(np.einsum("ij,ij->i", xi, xi))).astype(rt))
+            self._put(self.ilen, (1.0 / np.sqrt(np.einsum("ij,ij->i", xi, xi))).astype(rt))
 
-            self.rev.from_numpy(f.rev.astype(np.int32))
-            self.state.from_numpy(self._initial_state())
-        self.breakable.from_numpy((~s.nofail).astype(np.uint8))
-        self.vgroup.from_numpy(s.vgroup.astype(np.int32))
+            self._put(self.rev, f.rev.astype(np.int32))
+            self._put(self.state, self._initial_state())
+        self._put(self.vgroup, s.vgroup.astype(np.int32))
         self.vmask.from_numpy(s.vmask.astype(rt))
         self.vamp.from_numpy(s.vamp.astype(rt))
-        self.bgroup.from_numpy(s.bgroup.astype(np.int32))
+        self._put(self.bgroup, s.bgroup.astype(np.int32))
         self.bamp.from_numpy(s.bamp.astype(rt))
-        self.brad.from_numpy(s.brad.astype(rt))
+        self._put(self.brad, s.brad.astype(rt))
         if s.groups:
-            self.gtype.from_numpy(np.array([TIME_FUNCTIONS[g["type"]] for g in s.groups], np.int32))
+            self._put(self.gtype, np.array([TIME_FUNCTIONS[g["type"]] for g in s.groups], np.int32))
             self.gpar.from_numpy(np.array([[g["t1"], g["tau"], *g["center"]] for g in s.groups], rt))
         self.reset_state()
 
@@ -283,7 +311,7 @@ class Solver:
             fld.fill(0)
 
         if self.n_bonds:
-            self.state.from_numpy(self._initial_state())
+            self._put(self.state, self._initial_state())
         self.t = 0.0
         self.n_steps = 0
         self._initial_forces()
@@ -886,7 +914,7 @@ class Solver:
         """Per particle, the largest w_bond / w_c of its intact bonds (1 = about to break)."""
         self.geometry_pass()
         self._bond_ratio()
-        return self.damage_f.to_numpy()
+        return self._get(self.damage_f)
 
     @ti.kernel
     def _damage(self):
@@ -1100,7 +1128,7 @@ class Solver:
 
     def damage(self) -> np.ndarray:
         self._damage()
-        return self.damage_f.to_numpy()
+        return self._get(self.damage_f)
 
     def positions(self) -> np.ndarray:
         return self.spec.x + self.u.to_numpy()
@@ -1114,7 +1142,7 @@ class Solver:
     def strain_energy_density(self) -> np.ndarray:
         """Strain-energy density of the current displacement [J/m^3], (n,)."""
         self._current_strain_energy()
-        return self.W.to_numpy()
+        return self._get(self.W)
 
     def bond_state(self) -> np.ndarray:
         return self.state.to_numpy()[: self.n_bonds].astype(bool)
@@ -1152,7 +1180,7 @@ class Solver:
         names = list(self._STATE_FIELDS)
         if self.model == "algorithm1":
             names += ["g_alg", "q_alg"]
-        d = {k: getattr(self, k).to_numpy() for k in names}
+        d = {k: self._get(getattr(self, k)) for k in names}
         d["t"] = np.float64(self.t)
         d["n_steps"] = np.int64(self.n_steps)
         d["dt"] = np.float64(self.dt)
@@ -1183,13 +1211,13 @@ class Solver:
         arrays = {}
         for k in names:
             fld = getattr(self, k)
-            want = fld.to_numpy()
+            want = self._get(fld)
             a = np.asarray(d[k])
             if a.shape != want.shape or a.dtype != want.dtype:
                 raise ValueError(f"state field {k}: {a.dtype}{a.shape}, this solver has {want.dtype}{want.shape}")
             arrays[k] = np.ascontiguousarray(a)
         for k, a in arrays.items():
-            getattr(self, k).from_numpy(a)
+            self._put(getattr(self, k), a)
         self._sums_current = False
         self.t = float(d["t"])
         self.n_steps = int(d["n_steps"])

@@ -5,7 +5,8 @@ sorted by byte size and packed without alignment padding, and addresses an eleme
 bytes at s * floor(offset / s); a field whose offset is not a multiple of its element size
 starts early and overlaps the field before it (tools/repro_vulkan_f64.py is the minimal
 case). The solver had such fields: the O(N) forces in f64 on Vulkan were 11 % off, bond-based
-ones 150 x (tools/vulkan_vs_cpu.py). Here:
+ones 150 x (tools/vulkan_vs_cpu.py); it now allocates every scalar field with a multiple of
+8 bytes (``solver._aligned``). Here:
 
 * on the CPU, against that statement of the layout: every field of a solver, in f64 and f32
   and for each kernel model, is a multiple of 8 bytes, so every offset is aligned whatever the
@@ -30,11 +31,6 @@ from helpers import require, scene
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 MODELS = ("cbpd", "stretch", "bond_based", "algorithm1")  # stretch: cbpd at nu = 0.3
-FIXED = pytest.mark.xfail(
-    strict=True,
-    reason="solver fields of 1- and 4-byte elements with byte sizes that are not multiples of 8 (breakable u8 of n, "
-    "vgroup/bgroup i32 of n, state u8 of n_bonds, ...); measured on Vulkan f64: O(N) forces 11 %, bond-based 150 x off",
-)
 
 
 def _specimen(name: str):
@@ -113,7 +109,6 @@ def _misaligned(fields: list[dict]) -> list[str]:
     return bad
 
 
-@FIXED
 @pytest.mark.parametrize("precision", ["f64", "f32"])
 def test_every_solver_field_is_a_multiple_of_8_bytes(precision):
     spec = _specimen("cbpd")
@@ -145,13 +140,16 @@ def _vulkan_worker(precision: str, out: str):
 
     cbpd_taichi.init("vulkan", precision, log_level="error", offline_cache=False)
     assert "vulkan" in str(ti.lang.impl.current_cfg().arch)
-    from cbpd_taichi import solver as solver_mod
-
-    solver_mod.backend_problem = lambda model: None  # measure what the refusal of f64 guards against
     res, overlaps = {}, {}
     for name in MODELS:
-        if name == "algorithm1" and precision == "f64":
-            continue  # SPIR-V has no f64 acos
+        if name == "algorithm1" and precision == "f64":  # SPIR-V has no f64 acos: refused
+            try:
+                _solver(name)
+            except ValueError as exc:
+                assert "acos" in str(exc)
+            else:
+                raise AssertionError("Algorithm 1 in f64 on Vulkan was not refused")
+            continue
         spec, s = _solver(name)
         fields = _fields(s)
         found = []
@@ -195,7 +193,6 @@ def on_vulkan(tmp_path_factory):
     return out
 
 
-@FIXED
 @pytest.mark.slow
 @pytest.mark.parametrize("precision", ["f64", "f32"])
 def test_no_field_overlaps_another_on_vulkan(on_vulkan, precision):
@@ -204,14 +201,13 @@ def test_no_field_overlaps_another_on_vulkan(on_vulkan, precision):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("precision", [pytest.param("f64", marks=FIXED), "f32"])
+@pytest.mark.parametrize("precision", ["f64", "f32"])
 def test_vulkan_forces_match_the_cpu(on_vulkan, precision):
     """Forces on Vulkan against the session's CPU f64 forces: to 1e-12 in f64, to f32's
     rounding (times the conditioning of a 30 degree rotation, as in test_precision.py) in f32;
     Algorithm 1 in f32 to 1e-2 (its arccos of numbers near 1 loses half of f32's digits: the
     CPU's f32 forces are 1.3e-3 off its f64 ones on a 7 mm patch; measured here on Vulkan
-    3.6e-3). (In f32 the overlaps of this specimen's fields happen to touch no field its
-    forces read.)"""
+    3.6e-3)."""
     _, forces = on_vulkan[precision]
     names = [n for n in MODELS if n in forces]
     assert names == (list(MODELS) if precision == "f32" else list(MODELS[:3]))
