@@ -17,6 +17,7 @@ import math
 
 import taichi as ti
 
+from . import layout
 from .models import bonds
 
 
@@ -30,7 +31,7 @@ class ADR(bonds.SolverPart):
         self.model = sv.m
         self.loads = sv.loads
         n, r = sv.n, sv.real
-        self.lam = ti.field(r, n)  # fictitious density per unit volume / dt^2
+        self.lam = layout.scalar(r, n)  # fictitious density per unit volume / dt^2
         self.fcur = ti.Vector.field(2, r, n)
         self.fold = ti.Vector.field(2, r, n)
         self.nd = ti.Vector.field(2, ti.f64, n)

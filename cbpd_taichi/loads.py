@@ -12,6 +12,7 @@ centre. Per group g: ``gtype`` the time function (``TIME_FUNCTIONS``: 0 constant
 import numpy as np
 import taichi as ti
 
+from . import layout
 from .specimen import TIME_FUNCTIONS, Specimen
 
 
@@ -24,27 +25,27 @@ class Loads:
         self.real = real
         self.spirv = spirv  # no f64 exp on SPIR-V back ends (Vulkan, Metal)
         self.X = X
-        self.vgroup = ti.field(ti.i32, n)
+        self.vgroup = layout.scalar(ti.i32, n)
         self.vmask = ti.Vector.field(2, real, n)
         self.vamp = ti.Vector.field(2, real, n)
-        self.bgroup = ti.field(ti.i32, n)
+        self.bgroup = layout.scalar(ti.i32, n)
         self.bamp = ti.Vector.field(2, real, n)
-        self.brad = ti.field(real, n)
+        self.brad = layout.scalar(real, n)
         ng = max(len(spec.groups), 1)
-        self.gtype = ti.field(ti.i32, ng)
+        self.gtype = layout.scalar(ti.i32, ng)
         self.gpar = ti.Vector.field(4, real, ng)  # t1, tau, centre x, centre y
 
     def upload(self, spec: Specimen):
         """Copy the specimen's load data into the fields."""
         rt = np.float64 if self.real == ti.f64 else np.float32
-        self.vgroup.from_numpy(spec.vgroup.astype(np.int32))
+        layout.put(self.vgroup, spec.vgroup.astype(np.int32))
         self.vmask.from_numpy(spec.vmask.astype(rt))
         self.vamp.from_numpy(spec.vamp.astype(rt))
-        self.bgroup.from_numpy(spec.bgroup.astype(np.int32))
+        layout.put(self.bgroup, spec.bgroup.astype(np.int32))
         self.bamp.from_numpy(spec.bamp.astype(rt))
-        self.brad.from_numpy(spec.brad.astype(rt))
+        layout.put(self.brad, spec.brad.astype(rt))
         if spec.groups:
-            self.gtype.from_numpy(np.array([TIME_FUNCTIONS[g["type"]] for g in spec.groups], np.int32))
+            layout.put(self.gtype, np.array([TIME_FUNCTIONS[g["type"]] for g in spec.groups], np.int32))
             self.gpar.from_numpy(np.array([[g["t1"], g["tau"], *g["center"]] for g in spec.groups], rt))
 
     @ti.func

@@ -49,7 +49,7 @@ on every family, intact or damaged (README, "The model as implemented").
 import numpy as np
 import taichi as ti
 
-from . import models
+from . import layout, models
 from .adr import ADR
 from .loads import Loads
 from .observables import Observables
@@ -125,34 +125,32 @@ class Solver:
         self.u = ti.Vector.field(2, r, n)
         self.v = ti.Vector.field(2, r, n)
         self.acc = ti.Vector.field(2, r, n)
-        self.vol = ti.field(r, n)
-        self.row_ptr = ti.field(ti.i32, n + 1)
-        self.col = ti.field(ti.i32, max(nb, 1))
+        # scalar fields: a multiple of 8 bytes each (``cbpd_taichi.layout``: Taichi 1.7 on SPIR-V
+        # overlaps fields otherwise); their NumPy views stay at n (n_bonds) elements
+        nbb = max(nb, 1)
+        self.vol = layout.scalar(r, n)
+        self.row_ptr = layout.scalar(ti.i32, n + 1)
+        self.col = layout.scalar(ti.i32, nbb)
         # neighbour volumes in f32 (the step is memory bound; the same values serve
         # energy, forces and calibration checks, so they stay consistent)
-        self.wgt = ti.field(ti.f32, max(nb, 1))
+        self.wgt = layout.scalar(ti.f32, nbb)
         # reference bond vectors xi = X_j - X_i [m] (a contiguous load instead of a
         # gather of X_j in the bond loops) and their inverse lengths 1 / |xi| [1/m]
         self.xi = ti.Vector.field(2, r, max(nb, 1))
-        self.ilen = ti.field(r, max(nb, 1))
-        self.rev = ti.field(ti.i32, max(nb, 1))
+        self.ilen = layout.scalar(r, nbb)
+        self.rev = layout.scalar(ti.i32, nbb)
         # bond state: 0 broken, 1 intact, 3 intact and unbreakable (an end in a no-fail
         # zone), 2 broken during the current kernel (its energy not yet booked)
-        self.state = ti.field(ti.u8, max(nb, 1))
+        self.state = layout.scalar(ti.u8, nbb)
         # packed per-particle angle state, one gather per neighbour:
         # A = (S0, S1, S2, psi) of this step; Sp = (S0, S1, S2) of the previous step in
         # the current psi frame, and psi
         self.A = ti.Vector.field(4, r, n)
         self.Sp = ti.Vector.field(4, r, n)
-        self.W = ti.field(r, n)
+        self.W = layout.scalar(r, n)
         self.work = ti.field(ti.f64, n)
         self.diss = ti.field(ti.f64, n)
-        # per particle, 1 = may break: the kernels read the bond state codes instead, but
-        # removing this field (or padding ``state``) makes the Vulkan f32 run diverge, a
-        # field-layout effect of Taichi 1.7's SPIR-V back end (likely also behind the f64
-        # problem of ``backend_problem``); it stays until that is understood
-        self.breakable = ti.field(ti.u8, n)
-        self.damage_f = ti.field(r, n)
+        self.damage_f = layout.scalar(r, n)
         self.bext = ti.Vector.field(2, r, n)
         # the parts: the model's own fields first (the O(N) model's ``fs``), as before
         self.m = model_cls(self)
@@ -175,18 +173,16 @@ class Solver:
         s, f = self.spec, self.spec.family
         rt = np.float64 if self.real == ti.f64 else np.float32
         self.X.from_numpy(s.x.astype(rt))
-        self.vol.from_numpy(s.vol.astype(rt))
-        self.row_ptr.from_numpy(f.row_ptr.astype(np.int32))
+        layout.put(self.vol, s.vol.astype(rt))
+        layout.put(self.row_ptr, f.row_ptr.astype(np.int32))
         if self.n_bonds:
-            self.col.from_numpy(f.col.astype(np.int32))
-            self.wgt.from_numpy((f.beta * s.vol[f.col]).astype(np.float32))
+            layout.put(self.col, f.col.astype(np.int32))
+            layout.put(self.wgt, (f.beta * s.vol[f.col]).astype(np.float32))
             xi = s.x[f.col] - s.x[f.rows()]
             self.xi.from_numpy(xi.astype(rt))
-            self.ilen.from_numpy((1.0 / np.sqrt(np.einsum("ij,ij->i", xi, xi))).astype(rt))
-
-            self.rev.from_numpy(f.rev.astype(np.int32))
-            self.state.from_numpy(self._initial_state())
-        self.breakable.from_numpy((~s.nofail).astype(np.uint8))
+            layout.put(self.ilen, (1.0 / np.sqrt(np.einsum("ij,ij->i", xi, xi))).astype(rt))
+            layout.put(self.rev, f.rev.astype(np.int32))
+            layout.put(self.state, self._initial_state())
         self.loads.upload(s)
         self.reset_state()
 
@@ -211,7 +207,7 @@ class Solver:
             self.work.from_numpy(0.5 * self.rho * vol * (v0 * v0).sum(axis=1))
 
         if self.n_bonds:
-            self.state.from_numpy(self._initial_state())
+            layout.put(self.state, self._initial_state())
         self.t = 0.0
         self.n_steps = 0
         self._initial_forces()
@@ -395,12 +391,12 @@ class Solver:
         """Per particle, the largest w_bond / w_c of its intact bonds (1 = about to break)."""
         self.geometry_pass()
         self.obs.bond_ratio()
-        return self.damage_f.to_numpy()
+        return layout.get(self.damage_f)
 
     def damage(self) -> np.ndarray:
         """Damage D in [0, 1] per particle (paper Eq. 43), (n,)."""
         self.obs.damage()
-        return self.damage_f.to_numpy()
+        return layout.get(self.damage_f)
 
     def positions(self) -> np.ndarray:
         return self.spec.x + self.u.to_numpy()
@@ -414,7 +410,7 @@ class Solver:
     def strain_energy_density(self) -> np.ndarray:
         """Strain-energy density of the current displacement [J/m^3], (n,)."""
         self._current_strain_energy()
-        return self.W.to_numpy()
+        return layout.get(self.W)
 
     def bond_state(self) -> np.ndarray:
         return self.state.to_numpy()[: self.n_bonds].astype(bool)
@@ -443,7 +439,7 @@ class Solver:
         scalars: everything a step reads besides the reference data built from the
         specimen, so that ``set_state`` on a fresh Solver of the same specimen continues
         bitwise like the original."""
-        d = {k: f.to_numpy() for k, f in self._state_fields().items()}
+        d = {k: layout.get(f) for k, f in self._state_fields().items()}
         d["t"] = np.float64(self.t)
         d["n_steps"] = np.int64(self.n_steps)
         d["dt"] = np.float64(self.dt)
@@ -471,13 +467,13 @@ class Solver:
         arrays = {}
         fields = self._state_fields()
         for k, fld in fields.items():
-            want = fld.to_numpy()
+            want = layout.get(fld)
             a = np.asarray(d[k])
             if a.shape != want.shape or a.dtype != want.dtype:
                 raise ValueError(f"state field {k}: {a.dtype}{a.shape}, this solver has {want.dtype}{want.shape}")
             arrays[k] = np.ascontiguousarray(a)
         for k, a in arrays.items():
-            fields[k].from_numpy(a)
+            layout.put(fields[k], a)
         self._sums_current = False
         self.t = float(d["t"])
         self.n_steps = int(d["n_steps"])

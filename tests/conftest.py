@@ -6,9 +6,24 @@ loads and waves against independent statements), ``scenes`` (specimen-scale runs
 references and the README's figures) and ``cli`` (the command line, run folders,
 interruption, sweeps). ``slow`` marks tests of over ~10 s; ``python -m pytest -m "not slow"``
 is the quick loop.
+
+``CBPD_TI_DEBUG=1`` starts Taichi with ``debug=True`` instead: every field access is
+bounds-checked (an out-of-bounds index raises ``TaichiAssertionError``) and integer
+arithmetic is checked for overflow (printed as "... overflow detected"). The debug tier,
+tests/test_debug_bounds.py, runs the kernel tests that way in a separate pytest process.
 """
 
+import os
+
 import pytest
+
+DEBUG_ENV = "CBPD_TI_DEBUG"
+
+
+def taichi_debug() -> bool:
+    """True when the session is to run Taichi in debug mode (``CBPD_TI_DEBUG=1``)."""
+    return os.environ.get(DEBUG_ENV, "").strip().lower() in ("1", "true", "yes", "on")
+
 
 TIERS = {
     "unit": (
@@ -22,8 +37,10 @@ TIERS = {
         "test_view.py",
     ),
     "physics": (
+        "test_debug_bounds.py",
         "test_discretisation.py",
         "test_failure.py",
+        "test_field_layout.py",
         "test_initial.py",
         "test_kernels.py",
         "test_loads.py",
@@ -70,14 +87,15 @@ def pytest_addoption(parser):
 
 @pytest.fixture(scope="session", autouse=True)
 def taichi_cpu(request):
-    """The one place the test suite starts Taichi: CPU backend (``--arch cuda``: CUDA), f64.
-    Taichi falls back to the CPU where CUDA does not start: that ends the session."""
+    """The one place the test suite starts Taichi: CPU backend (``--arch cuda``: CUDA), f64;
+    with ``CBPD_TI_DEBUG=1`` in debug mode (bounds and overflow checks, see the module
+    docstring). Taichi falls back to the CPU where CUDA does not start: that ends the session."""
     import taichi as ti
 
     import cbpd_taichi
 
     arch = request.config.getoption("arch")
-    cbpd_taichi.init(arch, "f64")
+    cbpd_taichi.init(arch, "f64", **({"debug": True} if taichi_debug() else {}))
     got = str(ti.lang.impl.current_cfg().arch).split(".")[-1]
     if arch == "cuda" and got != "cuda":
         pytest.exit(f"--arch cuda: Taichi started {got!r}, not CUDA", returncode=3)

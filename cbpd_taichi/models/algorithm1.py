@@ -11,6 +11,7 @@ which equals the O(N) form 1/2 k_t (S0 S2 - S1^2) (physics notes sec. 3).
 
 import taichi as ti
 
+from .. import layout
 from . import bonds
 
 
@@ -27,6 +28,10 @@ class Algorithm1(bonds.BondModel):
     fused = False
     reference = True  # a kernel reference, not a scene's material.model
     state_fields = ("g_alg", "q_alg")
+    spirv_f64_problem = (
+        "the Algorithm-1 reference kernel needs acos in f64, which Taichi's SPIR-V back ends (Vulkan, "
+        "Metal, OpenGL) do not have. Fix: --precision f32 on this back end, or --arch cuda (or cpu) for f64."
+    )
 
     def __init__(self, sv):
         if sv.stretch_pair:
@@ -36,8 +41,8 @@ class Algorithm1(bonds.BondModel):
             )
         super().__init__(sv)
         nb = max(sv.n_bonds, 1)
-        self.g_alg = ti.field(self.real, nb)
-        self.q_alg = ti.field(self.real, nb)
+        self.g_alg = layout.scalar(self.real, nb)
+        self.q_alg = layout.scalar(self.real, nb)
 
     def first_pass(self, fail: bool, dt: float, src):
         self._pairs()

@@ -26,13 +26,6 @@ import taichi as ti
 
 from . import bonds
 
-SPIRV_F64_PROBLEM = (
-    "the O(N) conjugated-bond kernel in f64 on a SPIR-V back end (Vulkan, Metal, OpenGL) gives "
-    "wrong forces with Taichi 1.7 (measured: 7 % off on Mesa's Vulkan, where bond-based PD in f64 "
-    "and the O(N) kernel in f32 agree with the CPU). Fix: --precision f32 on this back end, or "
-    "--arch cuda (or cpu) for f64."
-)
-
 
 @ti.data_oriented
 class CBPD(bonds.BondModel):
@@ -48,7 +41,6 @@ class CBPD(bonds.BondModel):
     name = "cbpd"
     has_pair = True
     fused = True
-    spirv_f64_problem = SPIRV_F64_PROBLEM
 
     def __init__(self, sv):
         super().__init__(sv)
