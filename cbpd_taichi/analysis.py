@@ -32,8 +32,14 @@ Definitions (documented in ``scenes/README.md``, tested on constructed maps in
   chord;
 * **crack speed**: slope of a least-squares line through the crack length over the last
   ``speed_window`` seconds of history (default 5 output intervals), a smoothed
-  derivative; nothing clips it: a jump in the length is a tracking defect that the growth
-  rules above exclude;
+  derivative; nothing clips it. A **jump** is an output interval in which the length grew by
+  more than ``max_front_speed`` (a run passes the dilatational wave speed c_d) times the
+  interval plus ``front_radius``: no front can carry damage that far, so the new length is
+  damage that appeared along the path at once (a ligament failing everywhere, or a crack
+  that started ahead of the front and was joined). The length keeps it; the speed is not
+  defined across it: the fit uses only the points from the last jump on, and is NaN until it
+  has two (``speed_max`` is over the defined speeds); the crack's ``jumps`` list the intervals
+  (time [s], length before and after [m]);
 * **initiation time** ``t_init``: first output time at which the crack length reaches
   ``init_length`` (default 2 delta);
 * **initial angle** ``angle_deg``: at the first output time at which the length reaches
@@ -74,6 +80,16 @@ FIRST_SHELL = 1.5  # first neighbour shell: |xi| <= FIRST_SHELL dx (square: 8, h
 
 
 # --------------------------------------------------------------------------- material
+
+
+def dilatational_speed(E: float, nu: float, rho: float, plane: str = "strain") -> float:
+    """Dilatational (P) wave speed c_d = sqrt((lambda' + 2 mu) / rho) [m/s] of the 2D solid
+    (lambda' as in :func:`rayleigh_speed`), E [Pa], rho [kg/m^3]: the fastest a signal, and
+    so a crack front, can travel."""
+    from .material import lame
+
+    lam, mu = lame(E, nu, plane)
+    return math.sqrt((lam + 2 * mu) / rho)
 
 
 def rayleigh_speed(E: float, nu: float, rho: float, plane: str = "strain") -> float:
@@ -141,11 +157,17 @@ def default_damage_threshold(lattice: str, dx: float, delta: float, rule: str = 
     return 0.8 * face_damage(lattice, dx, delta, rule)
 
 
-def speed(times, lengths, window):
-    """Crack speed [m/s] at the last time: slope of a line fit over ``window`` seconds."""
+def speed(times, lengths, window, since=None):
+    """Crack speed [m/s] at the last time: slope of a line fit over ``window`` seconds; with
+    ``since`` (the end of the last jump [s]) over the points from then on only, NaN when fewer
+    than two are left (the speed is not defined across a jump)."""
     t = np.asarray(times, float)
     L = np.asarray(lengths, float)
     sel = t >= t[-1] - window * (1 + 1e-9)
+    if since is not None and since > t[-1] - window * (1 + 1e-9):
+        sel = t >= since
+        if sel.sum() < 2:
+            return math.nan
     if sel.sum() < 2:
         return 0.0
     tt, LL = t[sel], L[sel]
@@ -223,6 +245,11 @@ def fragment_sizes(n, rows, col, intact, damage, min_size, max_damage=0.5, *, ne
 # --------------------------------------------------------------------------- tracker
 
 
+def speed_max(speeds) -> float:
+    """The largest defined speed [m/s] (NaN, across a jump, is not), 0 when none is."""
+    return max((float(v) for v in speeds if math.isfinite(v)), default=0.0)
+
+
 class Crack:
     """State of one tracked crack (positions [m], times [s], speeds [m/s])."""
 
@@ -235,6 +262,7 @@ class Crack:
         self.front = np.zeros(0, np.int64)  # members near a tip point (grow from here)
         self.added = np.zeros(0, np.int64)  # members added at the last update
         self.lengths, self.speeds = [], []
+        self.jumps = []  # (t [s], length before [m], length after [m]) of each jump
         self.tip = None
         self.t_init = self.t_branch = self.branch_xy = self.angle_deg = None
 
@@ -246,8 +274,9 @@ class Crack:
         return {
             "origin": [float(v) for v in self.origin],
             "t_init": self.t_init,
-            "speed_max": float(max(self.speeds)) if self.speeds else 0.0,
+            "speed_max": speed_max(self.speeds),
             "length": self.length,
+            "jumps": [{"t": t, "length_before": a, "length_after": b} for t, a, b in self.jumps],
             "angle_deg": self.angle_deg,
             "t_branch": self.t_branch,
             "branch_xy": None if self.branch_xy is None else [float(v) for v in self.branch_xy],
@@ -286,6 +315,7 @@ class CrackTracker:
         angle_length=None,
         front_radius=None,
         patch_size=None,
+        max_front_speed=None,
     ):
         self.x, self.rows, self.col = x, rows, col
         self.damage0 = np.asarray(damage0, float)
@@ -300,6 +330,7 @@ class CrackTracker:
         self.angle_length = angle_length if angle_length is not None else 3 * delta
         self.front_radius = front_radius if front_radius is not None else 2 * delta
         self.patch_size = patch_size if patch_size is not None else 2 * delta
+        self.max_front_speed = max_front_speed  # [m/s]; None: no jump test
         self.seed_radius = delta
         self.blen = np.linalg.norm(x[col] - x[rows], axis=1)
         n = len(x)
@@ -496,11 +527,16 @@ class CrackTracker:
             L = max(L_prev, float(gi[k]))
         else:
             L = L_prev
+        if self.max_front_speed is not None and c.lengths and len(self.times) > 1:
+            dt = self.times[-1] - self.times[-2]
+            if L - L_prev > self.max_front_speed * dt + self.front_radius:
+                c.jumps.append((t, L_prev, L))
         c.lengths.append(L)
         window = self.speed_window
         if window is None:
             window = 5 * (self.times[-1] - self.times[-2]) if len(self.times) > 1 else 0.0
-        c.speeds.append(speed(self.times[-len(c.lengths) :], c.lengths, window) if len(c.lengths) > 1 else 0.0)
+        since = c.jumps[-1][0] if c.jumps else None
+        c.speeds.append(speed(self.times[-len(c.lengths) :], c.lengths, window, since) if len(c.lengths) > 1 else 0.0)
         if c.t_init is None and L >= self.init_length:
             c.t_init = t
         if c.angle_deg is None and L >= self.angle_length:
@@ -534,7 +570,9 @@ class CrackTracker:
                 arrays[f"c{k}.tip"] = np.asarray(c.tip, np.float64)
             if c.branch_xy is not None:
                 arrays[f"c{k}.branch_xy"] = np.asarray(c.branch_xy, np.float64)
-            meta["cracks"].append({"t_init": c.t_init, "t_branch": c.t_branch, "angle_deg": c.angle_deg})
+            meta["cracks"].append(
+                {"t_init": c.t_init, "t_branch": c.t_branch, "angle_deg": c.angle_deg, "jumps": c.jumps}
+            )
         return arrays, meta
 
     def set_state(self, arrays: dict, meta: dict) -> None:
@@ -555,6 +593,7 @@ class CrackTracker:
             c.tip = arrays[f"c{k}.tip"].copy() if f"c{k}.tip" in arrays else None
             c.branch_xy = arrays[f"c{k}.branch_xy"].copy() if f"c{k}.branch_xy" in arrays else None
             c.t_init, c.t_branch, c.angle_deg = cm["t_init"], cm["t_branch"], cm["angle_deg"]
+            c.jumps = [tuple(j) for j in cm.get("jumps", [])]
             c.added = np.zeros(0, np.int64)
             self._refresh(c)
 

@@ -39,7 +39,15 @@ import yaml
 
 from . import __version__
 from . import checkpoint as ckpt
-from .analysis import CrackTracker, default_damage_threshold, first_shell, fragment_labels, rayleigh_speed
+from .analysis import (
+    CrackTracker,
+    default_damage_threshold,
+    dilatational_speed,
+    first_shell,
+    fragment_labels,
+    rayleigh_speed,
+    speed_max,
+)
 from .constants import (  # the chunk and divergence limits and the energy tolerance (see there)
     CHUNK_BOND_STEPS,
     CREATED,
@@ -414,7 +422,8 @@ class Runner:
         """The crack tracker: one crack per pre-crack, from its ``to`` end along from -> to;
         ``analysis.crack_origin`` moves the first (or starts one where there is no pre-crack)."""
         spec, an = self.spec, self.scene["analysis"]
-        delta = spec.material.delta
+        mat = spec.material
+        delta = mat.delta
         origins = [np.asarray(p1, float) for _, p1 in spec.cracks]
         directions = [np.asarray(p1, float) - np.asarray(p0, float) for p0, p1 in spec.cracks]
         if an.get("crack_origin") is not None:
@@ -439,6 +448,8 @@ class Runner:
             speed_window=an.get("speed_window"),
             init_length=an.get("init_length"),
             branch_gap=an.get("branch_gap"),
+            # no crack front outruns the P wave: a longer step in one output interval is a jump
+            max_front_speed=dilatational_speed(mat.E, mat.nu, mat.rho, mat.plane),
         )
 
     def _record(self, damage) -> dict:
@@ -726,7 +737,7 @@ class Runner:
             "compile_and_first_chunk_s": compile_s,
             "render_time_s": self.render_time,
             "t_crack_init": tracker.t_init,
-            "crack_speed_max": float(max(tracker.speeds)) if tracker.speeds else 0.0,
+            "crack_speed_max": speed_max(tracker.speeds),
             "t_branch": tracker.t_branch,
             "branch_x": None if tracker.branch_xy is None else float(tracker.branch_xy[0]),
             "branch_y": None if tracker.branch_xy is None else float(tracker.branch_xy[1]),

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from cbpd_taichi import analysis
 from cbpd_taichi import lattice as lat
 from cbpd_taichi.analysis import (
     CrackTracker,
@@ -331,3 +332,48 @@ def test_rayleigh_speed_against_known_values():
     assert ratio(1 / 3, "stress") == pytest.approx(0.9194, abs=1e-4)
     # the branching plate of the paper: E = 32 GPa, nu = 0.2, rho = 2450 (paper: 2119 m/s, approximate formula)
     assert rayleigh_speed(32e9, 0.2, 2450.0, "strain") == pytest.approx(2119.0, rel=0.005)
+
+
+def test_a_ligament_that_fails_at_once_is_a_jump_not_a_speed(plate):
+    """Damage that appears along the path faster than any front can carry it (a ligament
+    failing everywhere within one output interval: the notched test plate's 10.5 mm in
+    0.12 us read 24,950 m/s, 12 c_R) is a jump: the length keeps it, the speed is not defined
+    across it (NaN until two points follow), speed_max is over the propagation before and
+    after, and the summary lists the jump. A crack running at 800 m/s records none."""
+    x, _ = plate
+    origin = np.array([0.02, 0.0205])
+    v, c_d = 800.0, 3700.0
+    kw = {"origin": origin, "speed_window": 6e-6}
+    with_rule, without = tracker(plate, max_front_speed=c_d, **kw), tracker(plate, **kw)
+    t_jump = 20e-6
+    for t in np.arange(2e-6, 40e-6, 2e-6):
+        L = v * t if t < t_jump else v * t + 0.03  # 30 mm more at once at t_jump, then 800 m/s again
+        d = line_damage(x, origin, origin + [min(L, 0.079), 0.0])
+        with_rule.update(t, d)
+        without.update(t, d)
+    (c,) = with_rule.summary()
+    assert len(c["jumps"]) == 1
+    j = c["jumps"][0]
+    assert j["t"] == pytest.approx(t_jump) and j["length_after"] - j["length_before"] == pytest.approx(
+        0.03 + v * 2e-6, abs=2 * DX
+    )
+    assert c["length"] == pytest.approx(without.summary()[0]["length"])  # the length keeps the jump
+    k = int(np.argmin(np.abs(np.asarray(with_rule.times) - t_jump)))
+    assert np.isnan(with_rule.speeds[k])  # one point after the jump: no speed
+    assert c["speed_max"] < 1.5 * v  # (the first two points of a crack read up to 1.25 v)
+    assert np.nanmedian(with_rule.speeds[k + 2 :]) == pytest.approx(v, rel=0.1)  # propagation after it
+    assert max(without.speeds) > 5 * v  # what the fit across the jump reads
+    # steady propagation is not a jump
+    steady = tracker(plate, max_front_speed=c_d, **kw)
+    for t in np.arange(2e-6, 40e-6, 2e-6):
+        steady.update(t, line_damage(x, origin, origin + [v * t, 0.0]))
+    assert steady.summary()[0]["jumps"] == [] and np.isfinite(steady.speeds).all()
+
+
+def test_dilatational_speed_against_the_closed_form():
+    E, nu, rho = 30e9, 0.2, 2400.0
+    lam, mu = lame(E, nu, "strain")
+    assert analysis.dilatational_speed(E, nu, rho, "strain") == pytest.approx(math.sqrt((lam + 2 * mu) / rho))
+    # plane strain: c_d^2 = E (1 - nu) / (rho (1 + nu) (1 - 2 nu))
+    assert analysis.dilatational_speed(E, nu, rho) ** 2 == pytest.approx(E * (1 - nu) / (rho * (1 + nu) * (1 - 2 * nu)))
+    assert analysis.dilatational_speed(E, nu, rho) > analysis.rayleigh_speed(E, nu, rho)

@@ -68,8 +68,9 @@ def _python(code: str, timeout=400):
 
 
 def _specimen(nu: float):
-    from cbpd_taichi.specimen import build_specimen
     from helpers import scene
+
+    from cbpd_taichi.specimen import build_specimen
 
     hole = {"type": "circle", "center": [0.009, 0.004], "radius": 0.0015}
     ring = {"type": "circle", "center": hole["center"], "radius": 0.0021}
