@@ -35,9 +35,10 @@ def describe() -> list[tuple[str, str]]:
     out = []
     for name, path in available().items():
         try:
-            desc = (yaml.safe_load(path.read_text()) or {}).get("description", "")
-        except yaml.YAMLError:
-            desc = "(unreadable YAML)"
+            raw = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+            desc = raw.get("description", "") if isinstance(raw, dict) else "(not a YAML mapping)"
+        except (yaml.YAMLError, OSError, UnicodeDecodeError):
+            desc = "(unreadable: not a UTF-8 YAML file)"
         out.append((name, str(desc).strip().splitlines()[0] if desc else ""))
     return out
 

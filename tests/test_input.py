@@ -137,3 +137,16 @@ def test_no_empty_allowed_list(tmp_path, item, key):
     msg = str(e.value)
     assert e.value.key == key and "takes no other key" in msg, msg
     assert "Allowed here: ." not in msg and "Allowed here:  " not in msg
+
+
+def test_list_survives_a_binary_file_among_the_scenes(tmp_path, monkeypatch):
+    """`list` reads every scene's description: a binary .yaml among them is listed as
+    unreadable instead of ending the command in a UnicodeDecodeError."""
+    from cbpd_taichi import registry
+
+    good = tmp_path / "good.yaml"
+    good.write_text("description: a plate\n")
+    bad = tmp_path / "bad.yaml"
+    bad.write_bytes(b"\x89PNG\r\n\x1a\n\x00\xff\xfe")
+    monkeypatch.setattr(registry, "available", lambda: {"bad": bad, "good": good})
+    assert dict(registry.describe()) == {"bad": "(unreadable: not a UTF-8 YAML file)", "good": "a plate"}
