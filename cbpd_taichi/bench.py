@@ -322,6 +322,8 @@ def kernel_bytes(solver) -> dict:
     """Bytes each kernel of :func:`kernel_traffic` moves per step, from the solver's field
     layout (entries x components x dtype size of each field): {kernel: {"bytes", "bond",
     "particle"}} (``bond`` + ``particle`` = ``bytes``)."""
+    from . import layout
+
     fields = solver_fields(solver)
     out = {}
     for kernel, kinds in kernel_traffic(solver).items():
@@ -330,7 +332,8 @@ def kernel_bytes(solver) -> dict:
             total = 0
             for name, access in entries:
                 f = fields[name]
-                total += int(np.prod(f.shape)) * element_bytes(f) * (2 if access == "rw" else 1)
+                # the elements a kernel streams: a field's own length, not its alignment padding
+                total += layout.length(f) * element_bytes(f) * (2 if access == "rw" else 1)
             part[kind] = total
         out[kernel] = {"bytes": part["bond"] + part["particle"], **part}
     return out
