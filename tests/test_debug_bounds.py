@@ -15,7 +15,7 @@ are caught here, each in a separate process (Taichi starts once per process):
   rotation (the full atan2 path), energies, damage, the bond-energy ratio, steps with and
   without failure (the rare paths that break bonds and book their energy), a checkpoint
   round trip, and adaptive dynamic relaxation (``adr_step``, ``residual``);
-* the kernel tests (``KERNEL_TESTS``) in one pytest process with ``CBPD_TI_DEBUG=1``,
+* the kernel tests (``KERNEL_TESTS``, less the slow ones) in one pytest process with ``CBPD_TI_DEBUG=1``,
   which makes ``conftest.taichi_cpu`` start Taichi in debug mode (tests/README.md).
 
 Any reported access or overflow fails the test, with Taichi's message (kernel, field,
@@ -230,7 +230,9 @@ def test_kernel_tests_pass_in_debug_mode():
     """The kernel tests in one pytest process with CBPD_TI_DEBUG=1 (output not captured, so that
     an overflow message, which does not stop the kernel, reaches the scan)."""
     proc = subprocess.run(
-        [sys.executable, "-m", "pytest", "-s", "-p", "no:cacheprovider", *KERNEL_TESTS],
+        # not the slow ones: they run the same kernels longer (the workers above run every
+        # kernel of every variant in debug mode); the full set is 3.6 min, this 1.3 min
+        [sys.executable, "-m", "pytest", "-s", "-p", "no:cacheprovider", "-m", "not slow", *KERNEL_TESTS],
         capture_output=True,
         text=True,
         timeout=900,
