@@ -141,14 +141,10 @@ def estimate_field_bytes(n: int, n_bonds: int, precision: str, model: str = "cbp
 
 
 def mem_available() -> int | None:
-    try:
-        with open("/proc/meminfo") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    return None
+    """MemAvailable of /proc/meminfo [B] (None where unknown): :func:`cbpd_taichi.sizing.mem_available`."""
+    from .sizing import mem_available as available
+
+    return available()
 
 
 def peak_rss() -> int | None:

@@ -25,25 +25,8 @@ A velocity-Verlet step (``step``)::
 
 with the first half of the next step fused into the force kernel.
 
-Energy of the conjugated-bond model (physics notes sec. 1 and 3), per particle i::
-
-    W_i = 1/4 sum_j c_n |xi_ij| s_ij^2 w_ij + 1/2 k_t (S0_i S2_i - S1_i^2)
-    Sn_i = sum_j w_ij dphi_ij^n,   w_ij = beta_ij V_j  (intact bonds)
-
-with ``dphi_ij = atan2(xi x y, xi . y)`` the signed rotation of bond ij. The
-forces are its exact gradient (O(N) form)::
-
-    f_p = sum_j w_pj [c_n s_pj e_pj + k_t (g_pj + g_jp) e_perp_pj / |y_pj|]
-    g_pj = S0_p dphi_pj - S1_p
-
-Where the material's bond-pair stiffness is negative (``Material.pair == "stretch"``)
-the pair term measures the bonds' stretches instead of their rotations::
-
-    Sn_i = sum_j w_ij g_ij s_ij^n,   g_ij = |xi_ij| / delta
-    f_p = sum_j w_pj [c_n s_pj + (k_t / delta) (g_pj + g_jp)] e_pj,   g_pj = S0_p s_pj - S1_p
-
-which is W_i = sum_j w_ij |xi_ij| (c_n/4 + k_t S0_i/(2 delta)) s_ij^2 + |k_t|/2 S1_i^2 >= 0
-on every family, intact or damaged (README, "The model as implemented").
+The models' energies and forces are in their files (``models/cbpd.py`` for the
+conjugated-bond model's rotation and stretch forms).
 """
 
 import numpy as np
