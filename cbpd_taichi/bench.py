@@ -335,6 +335,119 @@ def kernel_bytes(solver) -> dict:
     return out
 
 
+class FloorKernel:
+    """The memory floor of a step kernel, measured: a kernel that streams the fields
+    ``kernel`` of :func:`kernel_traffic` streams, in the same loops (particles, and the
+    bonds of each in CSR order) but with no arithmetic beyond a sum. Each field the step
+    kernel reads is summed; each one it writes is read and written back unchanged
+    (``x + z * a``, with z = 0 given at run time, so the compiler cannot drop the store); the
+    per-particle sum goes to a sink field of its own (one real more per particle than the
+    step kernel writes). The neighbour gathers are left out, as the byte count leaves them
+    (they hit the cache). What the step kernel takes beyond this floor's time is its
+    arithmetic, not its memory traffic.
+
+    ``call(z=0.0)`` runs it (``z`` != 0 changes the written fields: for tests), ``sink``
+    holds the sums, ``destroy()`` frees the sink."""
+
+    def __init__(self, solver, kernel: str):
+        import taichi as ti
+
+        fields = solver_fields(solver)
+        table = kernel_traffic(solver)[kernel]
+        real = solver.real
+
+        def shape(f):  # (kind, n, m): 0 a scalar, 1 a vector of n, 2 an n x m matrix field
+            if not hasattr(f, "n"):
+                return (0, 1, 1)
+            return (1 if f.m == 1 else 2, f.n, f.m)
+
+        def split(kind):
+            ents = [(fields[name], access) for name, access in table[kind] if name != "row_ptr"]
+            reads = tuple((f, *shape(f)) for f, acc in ents if "r" in acc)
+            writes = tuple((f, *shape(f)) for f, acc in ents if "w" in acc)
+            for f, *_ in writes:
+                if f.dtype not in (ti.f32, ti.f64):
+                    raise ValueError(f"floor of {kernel}: a written field of dtype {f.dtype} (only reals)")
+            return reads, writes
+
+        b_reads, b_writes = split("bond")
+        p_reads, p_writes = split("particle")
+        fb = ti.FieldsBuilder()
+        self.sink = ti.field(real)
+        fb.dense(ti.i, solver.n).place(self.sink)
+        self._tree = fb.finalize()
+        sink, row_ptr, n = self.sink, solver.row_ptr, solver.n
+
+        def total(v, kind, n, m):
+            a = ti.cast(0.0, real)
+            if ti.static(kind == 0):
+                a = ti.cast(v, real)
+            elif ti.static(kind == 1):
+                for p in ti.static(range(n)):
+                    a += ti.cast(v[p], real)
+            else:
+                for p, q in ti.static(ti.ndrange(n, m)):
+                    a += ti.cast(v[p, q], real)
+            return a
+
+        total.__annotations__ = {"kind": ti.template(), "n": ti.template(), "m": ti.template()}
+        total = ti.func(total)
+
+        def floor(z):
+            for i in range(n):
+                a = ti.cast(0.0, real)
+                for b in range(row_ptr[i], row_ptr[i + 1]):
+                    for k in ti.static(range(len(b_reads))):
+                        a += total(b_reads[k][0][b], b_reads[k][1], b_reads[k][2], b_reads[k][3])
+                    for k in ti.static(range(len(b_writes))):
+                        b_writes[k][0][b] = b_writes[k][0][b] + ti.cast(z, real) * a
+                for k in ti.static(range(len(p_reads))):
+                    a += total(p_reads[k][0][i], p_reads[k][1], p_reads[k][2], p_reads[k][3])
+                for k in ti.static(range(len(p_writes))):
+                    p_writes[k][0][i] = p_writes[k][0][i] + ti.cast(z, real) * a
+                sink[i] = a
+
+        floor.__annotations__ = {"z": ti.f64}
+        self._kernel = ti.kernel(floor)
+        self.kernel = kernel
+
+    def call(self, z: float = 0.0):
+        self._kernel(z)
+
+    def destroy(self):
+        self._tree.destroy()
+
+
+def _floor_times(s, n_calls: int, floors: dict | None = None) -> dict:
+    """Seconds per call of each kernel's :class:`FloorKernel` (``n_calls`` back to back,
+    then ``ti.sync()``); ``floors``: those built before (kernel -> FloorKernel)."""
+    import taichi as ti
+
+    out = {}
+    for name in kernel_traffic(s):
+        f = floors[name] if floors else FloorKernel(s, name)
+        f.call()  # compiled outside the timing
+        ti.sync()
+        t0 = time.perf_counter()
+        for _ in range(n_calls):
+            f.call()
+        ti.sync()
+        out[name] = (time.perf_counter() - t0) / n_calls
+        if not floors:
+            f.destroy()
+    return out
+
+
+def _floors(s, n_calls: int, repeats: int) -> dict:
+    """Best of ``repeats`` of :func:`_floor_times` (the floor kernels built once)."""
+    fl = {k: FloorKernel(s, k) for k in kernel_traffic(s)}
+    try:
+        return _best_kernel_times([_floor_times(s, n_calls, fl) for _ in range(repeats)])
+    finally:
+        for f in fl.values():
+            f.destroy()
+
+
 def _resolve(solver, path: str):
     obj = solver
     *parts, attr = path.split(".")
@@ -422,10 +535,12 @@ def measure_triad(mib: int = TRIAD_MIB, repeats: int = 7, min_s: float = 0.02) -
     return {"gbytes_per_s": 3 * n * 4 / best / 1e9, "ms": 1e3 * best, "mib": mib, "calls": k, "correct": ok}
 
 
-def roofline(s, ms_per_step: float, kernel_s: dict, triad_gbs: float | None) -> dict:
+def roofline(s, ms_per_step: float, kernel_s: dict, triad_gbs: float | None, floor_s: dict | None = None) -> dict:
     """Bytes per step, achieved GB/s and fraction of the triad, per kernel (from
     ``kernel_s``, seconds per call of :func:`_kernel_times`) and for the whole step (from
-    ``ms_per_step``, the unsynchronised step)."""
+    ``ms_per_step``, the unsynchronised step); with ``floor_s`` (seconds per call of each
+    kernel's :class:`FloorKernel`), the measured memory floor [ms] of each kernel and of
+    the step (their sum) and each time over its floor (``over_floor``)."""
     kb = kernel_bytes(s)
     n, nb = s.n, max(s.n_bonds, 1)
     kernels = []
@@ -441,15 +556,20 @@ def roofline(s, ms_per_step: float, kernel_s: dict, triad_gbs: float | None) -> 
                 "ms": 1e3 * t,
                 "gbytes_per_s": gbs,
                 "fraction_of_triad": gbs / triad_gbs if triad_gbs else None,
+                "floor_ms": 1e3 * floor_s[name] if floor_s else None,
+                "over_floor": t / floor_s[name] if floor_s else None,
             }
         )
     total = sum(b["bytes"] for b in kb.values())
     gbs = total / (ms_per_step * 1e-3) / 1e9
+    floor_ms = 1e3 * sum(floor_s.values()) if floor_s else None
     return {
         "bytes_per_step": total,
         "gbytes_per_s": gbs,
         "fraction_of_triad": gbs / triad_gbs if triad_gbs else None,
         "kernels_ms": 1e3 * sum(kernel_s.values()),
+        "floor_ms": floor_ms,
+        "over_floor": ms_per_step / floor_ms if floor_ms else None,
         "kernels": kernels,
     }
 
@@ -497,7 +617,15 @@ def _timed(s, n_steps: int) -> float:
 
 
 def _result(
-    s, best: float, construct_s: float, first_step_s: float, n_steps: int, repeats: int, kernel_s: dict, triad_gbs
+    s,
+    best: float,
+    construct_s: float,
+    first_step_s: float,
+    n_steps: int,
+    repeats: int,
+    kernel_s: dict,
+    triad_gbs,
+    floor_s: dict | None = None,
 ) -> dict:
     fb = field_bytes(s)
     e = s.energies()
@@ -510,7 +638,7 @@ def _result(
         "steps": n_steps,
         "repeats": repeats,
         "field_bytes": sum(fb.values()),
-        "roofline": roofline(s, 1e3 * best, kernel_s, triad_gbs),
+        "roofline": roofline(s, 1e3 * best, kernel_s, triad_gbs, floor_s),
         "finite": bool(np.isfinite(e["strain"])),
         "broken_bonds": e["broken_bonds"],
     }
@@ -528,6 +656,7 @@ def time_model(
     target_s: float = 0.1,
     max_steps: int = 200,
     triad_gbs: float | None = None,
+    floors: bool = True,
 ) -> dict:
     """Time ``model`` on ``spec`` in the current Taichi runtime.
 
@@ -536,7 +665,9 @@ def time_model(
     steps (``None``: as many as take about ``target_s``, 1 to ``max_steps``). Short
     repeats and their minimum: this VM's timings have bursts of other load. Then as many
     repeats (2 where a repeat lasts over a second) with each kernel timed alone
-    (``_kernel_times``, best per kernel) for the ``roofline`` (fractions of ``triad_gbs``, GB/s).
+    (``_kernel_times``, best per kernel) for the ``roofline`` (fractions of ``triad_gbs``, GB/s),
+    and with ``floors`` each kernel's measured memory floor (:class:`FloorKernel`, as many
+    repeats).
     """
     s, construct_s, first_step_s = _prepare(spec, model)
     if n_steps is None:
@@ -546,7 +677,8 @@ def time_model(
     # the kernels alone: as many repeats, 2 where a repeat takes over a second (Algorithm 1)
     k_repeats = repeats if best * n_steps < 1.0 else min(repeats, 2)
     kt = _best_kernel_times([_kernel_times(s, n_steps) for _ in range(k_repeats)])
-    out = _result(s, best, construct_s, first_step_s, n_steps, repeats, kt, triad_gbs)
+    ft = _floors(s, n_steps, k_repeats) if floors else None
+    out = _result(s, best, construct_s, first_step_s, n_steps, repeats, kt, triad_gbs, ft)
     del s
     return out
 
@@ -554,18 +686,36 @@ def time_model(
 def time_interleaved(spec, models, n_steps: int, repeats: int = 9, triad_gbs: float | None = None) -> dict:
     """``time_model`` for several models in one runtime, their repeats interleaved
     (A, B, A, B, ...), so that a burst of load on the machine hits all of them; then the
-    kernels timed alone, interleaved the same way."""
+    kernels timed alone and their memory floors (:class:`FloorKernel`), interleaved the
+    same way."""
     prep = {m: _prepare(spec, m) for m in models}
     best = {m: float("inf") for m in models}
     for _ in range(repeats):
         for m in models:
             best[m] = min(best[m], _timed(prep[m][0], n_steps))
     kt = {m: [] for m in models}
-    for _ in range(repeats):
-        for m in models:
-            kt[m].append(_kernel_times(prep[m][0], n_steps))
+    ft = {m: [] for m in models}
+    fl = {m: {k: FloorKernel(prep[m][0], k) for k in kernel_traffic(prep[m][0])} for m in models}
+    try:
+        for _ in range(repeats):
+            for m in models:
+                kt[m].append(_kernel_times(prep[m][0], n_steps))
+                ft[m].append(_floor_times(prep[m][0], n_steps, fl[m]))
+    finally:
+        for f in (f for d in fl.values() for f in d.values()):
+            f.destroy()
     return {
-        m: _result(prep[m][0], best[m], prep[m][1], prep[m][2], n_steps, repeats, _best_kernel_times(kt[m]), triad_gbs)
+        m: _result(
+            prep[m][0],
+            best[m],
+            prep[m][1],
+            prep[m][2],
+            n_steps,
+            repeats,
+            _best_kernel_times(kt[m]),
+            triad_gbs,
+            _best_kernel_times(ft[m]),
+        )
         for m in models
     }
 
@@ -580,8 +730,17 @@ def _roofline_keys(res: dict, triad: dict | None) -> dict:
         "bytes_per_step": {k: (r["bytes_per_step"] if r else None) for k, r in roof.items()},
         "gbytes_per_s": {k: (r["gbytes_per_s"] if r else None) for k, r in roof.items()},
         "fraction_of_triad": {k: (r["fraction_of_triad"] if r else None) for k, r in roof.items()},
+        "floor_ms_per_step": {k: (r.get("floor_ms") if r else None) for k, r in roof.items()},
+        "over_floor": {k: (r.get("over_floor") if r else None) for k, r in roof.items()},
         "kernels": {k: (r["kernels"] if r else None) for k, r in roof.items()},
     }
+
+
+def floor_ratio(keys: dict) -> float | None:
+    """CBPD's memory floor over bond-based PD's (of :func:`_roofline_keys`): the ratio of
+    the step times if both ran at the speed of their memory traffic alone."""
+    f = keys.get("floor_ms_per_step") or {}
+    return f["cbpd"] / f["bond_based"] if f.get("cbpd") and f.get("bond_based") else None
 
 
 def best_triad(*samples: dict) -> dict:
@@ -627,6 +786,7 @@ def run(nx=228, ny=76, m=3.0, steps=25, with_algorithm1=True, reference=True, tr
     out["ratio_cbpd_over_bond_based"] = ms["cbpd"] / ms["bond_based"]
     out["speedup_over_algorithm1"] = ms["algorithm1"] / ms["cbpd"] if ms["algorithm1"] else None
     out.update(_roofline_keys(res, triad))
+    out["floor_ratio_cbpd_over_bond_based"] = floor_ratio(out)
     out["bytes_ratio_cbpd_over_bond_based"] = out["bytes_per_step"]["cbpd"] / out["bytes_per_step"]["bond_based"]
     # the same triad on arrays the size of the CBPD step's bytes (3 arrays): the bandwidth of
     # the cache level that holds a lattice this small (the beam's ~40 MB stays in a large L3)
@@ -747,6 +907,7 @@ def run_case(
                 t["roofline"] = with_triad(t["roofline"], triad["gbytes_per_s"])
         c = ms["cbpd"]
         r.update(**_roofline_keys(res, triad))
+        r["floor_ratio_cbpd_over_bond_based"] = floor_ratio(r)
         r.update(
             bytes_ratio_cbpd_over_bond_based=r["bytes_per_step"]["cbpd"] / r["bytes_per_step"]["bond_based"],
             ms_per_step=ms,
@@ -806,8 +967,10 @@ def roofline_lines(r: dict, indent: str = "") -> list[str]:
         f"{_fmt(r.get('triad_gbytes_per_s'), '.1f')} GB/s (best of {samples or '-'})",
         f"{indent}bytes per step from the field layout: each field once per kernel (neighbour gathers hit "
         "cache on a lattice: not counted again), writes once (as the triad counts)",
+        f"{indent}floor: the same fields streamed in the same loops with no arithmetic (measured); "
+        "x floor: the kernel's time over it",
         f"{indent}{'model':<12}{'kernel':<14}{'B/bond':>7}{'B/part':>8}{'MB/step':>9}{'ms':>9}{'GB/s':>7}"
-        f"{'of triad':>9}",
+        f"{'of triad':>9}{'floor ms':>9}{'x floor':>8}",
     ]
     for model in ("bond_based", "cbpd", "algorithm1"):
         ks = (r.get("kernels") or {}).get(model)
@@ -817,7 +980,7 @@ def roofline_lines(r: dict, indent: str = "") -> list[str]:
             lines.append(
                 f"{indent}{SHORT[model]:<12}{k['kernel']:<14}{k['bytes_per_bond']:>7.1f}{k['bytes_per_particle']:>8.1f}"
                 f"{k['bytes_per_step'] / 1e6:>9.2f}{k['ms']:>9.3f}{k['gbytes_per_s']:>7.1f}"
-                f"{_pct(k['fraction_of_triad']):>9}"
+                f"{_pct(k['fraction_of_triad']):>9}{_fmt(k.get('floor_ms'), '9.3f')}{_fmt(k.get('over_floor'), '8.2f')}"
             )
         bb = sum(k["bytes_per_bond"] for k in ks)
         bp = sum(k["bytes_per_particle"] for k in ks)
@@ -825,6 +988,8 @@ def roofline_lines(r: dict, indent: str = "") -> list[str]:
             f"{indent}{SHORT[model]:<12}{'whole step':<14}{bb:>7.1f}{bp:>8.1f}"
             f"{r['bytes_per_step'][model] / 1e6:>9.2f}{r['ms_per_step'][model]:>9.3f}"
             f"{r['gbytes_per_s'][model]:>7.1f}{_pct(r['fraction_of_triad'][model]):>9}"
+            f"{_fmt((r.get('floor_ms_per_step') or {}).get(model), '9.3f')}"
+            f"{_fmt((r.get('over_floor') or {}).get(model), '8.2f')}"
         )
     tf = r.get("triad_footprint")
     if tf:
@@ -834,7 +999,11 @@ def roofline_lines(r: dict, indent: str = "") -> list[str]:
         )
     br = r.get("bytes_ratio_cbpd_over_bond_based")
     if br and r.get("ratio_cbpd_over_bond_based"):
-        lines.append(f"{indent}CBPD / bond-based: {br:.2f}x the bytes, {r['ratio_cbpd_over_bond_based']:.2f}x the time")
+        fr = r.get("floor_ratio_cbpd_over_bond_based")
+        lines.append(
+            f"{indent}CBPD / bond-based: {br:.2f}x the bytes, {_fmt(fr, '.2f')}x the memory floor, "
+            f"{r['ratio_cbpd_over_bond_based']:.2f}x the time"
+        )
     return lines
 
 
@@ -879,7 +1048,8 @@ def table_header() -> str:
         f"{'particles':>10} {'m':>2} {'prec':>4} {'bonds':>11} {'B/part':>7} "
         f"{'cbpd ms':>9} {'bb ms':>9} {'alg1 ms':>9} {'cbpd/bb':>7} {'alg1/cbpd':>9} "
         f"{'cbpd Mbond/s':>12} {'cbpd Mpart/s':>12} {'compile s':>10} "
-        f"{'triad GB/s':>10} {'cbpd GB/s':>9} {'%triad':>6} {'bb GB/s':>7} {'%triad':>6} {'B ratio':>7}"
+        f"{'triad GB/s':>10} {'cbpd GB/s':>9} {'%triad':>6} {'bb GB/s':>7} {'%triad':>6} {'B ratio':>7} "
+        f"{'floor ratio':>11} {'cbpd x fl':>9} {'bb x fl':>7}"
     )
 
 
@@ -890,6 +1060,7 @@ def table_row(r: dict, kernels: bool = True) -> str:
         return f"{r['n_particles']:>10} {r['m']:>2g} {r['precision']:>4} {r['n_bonds']:>11}  skipped: {r['skipped']}"
     bu, ps = r["bond_updates_per_s"]["cbpd"], r["particle_steps_per_s"]["cbpd"]
     g, f = r.get("gbytes_per_s") or {}, r.get("fraction_of_triad") or {}
+    of = r.get("over_floor") or {}
     line = (
         f"{r['n_particles']:>10} {r['m']:>2g} {r['precision']:>4} {r['n_bonds']:>11} "
         f"{r['bytes_per_particle']:>7.0f} {_fmt(ms['cbpd'], '9.3f')} {_fmt(ms['bond_based'], '9.3f')} "
@@ -897,7 +1068,9 @@ def table_row(r: dict, kernels: bool = True) -> str:
         f"{_fmt(r['speedup_over_algorithm1'], '9.1f')} {bu / 1e6:>12.1f} {ps / 1e6:>12.2f} "
         f"{r['compile_s']['cbpd']:>10.2f} {_fmt(r.get('triad_gbytes_per_s'), '10.1f')} "
         f"{_fmt(g.get('cbpd'), '9.1f')} {_pct(f.get('cbpd')):>6} {_fmt(g.get('bond_based'), '7.1f')} "
-        f"{_pct(f.get('bond_based')):>6} {_fmt(r.get('bytes_ratio_cbpd_over_bond_based'), '7.2f')}"
+        f"{_pct(f.get('bond_based')):>6} {_fmt(r.get('bytes_ratio_cbpd_over_bond_based'), '7.2f')} "
+        f"{_fmt(r.get('floor_ratio_cbpd_over_bond_based'), '11.2f')} {_fmt(of.get('cbpd'), '9.2f')} "
+        f"{_fmt(of.get('bond_based'), '7.2f')}"
     )
     if kernels and r.get("kernels"):
         line = "\n".join([line, *roofline_lines(r, indent=" " * 11)])

@@ -119,6 +119,48 @@ def test_kernel_times_wrap_the_step_and_unwrap():
     assert a.n_steps == 3 and np.array_equal(a.displacements(), b.displacements())
 
 
+def test_floor_kernel_streams_the_table_and_changes_nothing():
+    """Each kernel's memory floor (``FloorKernel``) reads every entry of the fields the
+    kernel's traffic table lists: its per-particle sums are those of the fields here, in
+    NumPy. With z = 0 it leaves every field of the solver bitwise as it was; with z = 1 it
+    adds the sum to the written fields (so the compiler could not drop the stores)."""
+    rng = np.random.default_rng(2)
+    for model in ("cbpd", "bond_based", "algorithm1"):
+        s = _solver(model)
+        s.set_displacement(1e-8 * rng.standard_normal((s.n, 2)))
+        s.step(2)
+        fields = bench.solver_fields(s)
+        before = {k: f.to_numpy() for k, f in fields.items()}
+        rp = before["row_ptr"]
+        for name, table in bench.kernel_traffic(s).items():
+            fk = bench.FloorKernel(s, name)
+            try:
+                fk.call()
+                want = np.zeros(s.n)
+                for field, access in table["bond"]:
+                    if "r" in access:
+                        a = before[field][: rp[-1]].astype(np.float64).reshape(rp[-1], -1).sum(1)
+                        want += np.add.reduceat(np.r_[a, 0.0], rp[:-1]) * (np.diff(rp) > 0)
+                for field, access in table["particle"]:
+                    if "r" in access and field != "row_ptr":
+                        want += before[field][: s.n].astype(np.float64).reshape(s.n, -1).sum(1)
+                got = fk.sink.to_numpy()
+                assert np.allclose(got, want, rtol=1e-12, atol=0), (model, name)
+                for k, f in fields.items():
+                    assert np.array_equal(f.to_numpy(), before[k]), (model, name, k)
+                written = [f for f, access in table["particle"] if "w" in access]
+                if written:
+                    fk.call(1.0)
+                    w = written[0]
+                    new = fields[w].to_numpy()[: s.n].reshape(s.n, -1)
+                    old = before[w][: s.n].reshape(s.n, -1)
+                    assert np.allclose(new - old, got[:, None], rtol=1e-9, atol=1e-9 * np.abs(got).max()), (model, name)
+                    for f in written:
+                        fields[f].from_numpy(before[f])
+            finally:
+                fk.destroy()
+
+
 def test_bench_json_carries_the_roofline():
     """A small ``bench``: the roofline keys, a positive triad, the whole step's bytes the sum
     of its kernels', GB/s = bytes / time, and the table printed."""
@@ -133,10 +175,16 @@ def test_bench_json_carries_the_roofline():
         assert np.isclose(r["fraction_of_triad"][model], g / r["triad_gbytes_per_s"])
         for k in ks:
             assert np.isclose(k["gbytes_per_s"], k["bytes_per_step"] / (k["ms"] * 1e-3) / 1e9)
+            assert k["floor_ms"] > 0 and np.isclose(k["over_floor"], k["ms"] / k["floor_ms"])
+        # the step's memory floor is its kernels' floors together
+        assert np.isclose(r["floor_ms_per_step"][model], sum(k["floor_ms"] for k in ks))
+        assert np.isclose(r["over_floor"][model], r["ms_per_step"][model] / r["floor_ms_per_step"][model])
+    f = r["floor_ms_per_step"]
+    assert np.isclose(r["floor_ratio_cbpd_over_bond_based"], f["cbpd"] / f["bond_based"])
     assert [k["kernel"] for k in r["kernels"]["cbpd"]] == ["m._sums", "_forces_kick"]
     assert r["kernels"]["algorithm1"] is None and r["bytes_per_step"]["algorithm1"] is None
     text = bench.format_table(r)
-    assert "roofline" in text and "m._sums" in text and "of triad" in text
+    assert "roofline" in text and "m._sums" in text and "of triad" in text and "x floor" in text
 
 
 def test_triad_is_positive_and_correct():
