@@ -212,7 +212,8 @@ def test_gpu_peak_from_nvidia_smi():
 def test_gpu_table_on_a_saved_row(tmp_path, capsys):
     """The table of a saved ``bench --all --json`` row (tests/data/bench_all_row.jsonl, a CPU
     run) read as if from a card of 2 x the triad: bond updates per second = bonds / time,
-    the fractions of the triad as bench gave them and of the peak computed here; the run's
+    the fractions of the triad as bench gave them and of the peak computed here, the memory
+    floor and the time over it, the CBPD / bond-based floor ratio; the run's
     arch is checked (the row ran on x64, so --expect-arch cuda fails)."""
     from tools import gpu_table
 
@@ -228,12 +229,15 @@ def test_gpu_table_on_a_saved_row(tmp_path, capsys):
     cells = cb[0].split()
     ms = row["ms_per_step"]["cbpd"]
     g = row["gbytes_per_s"]["cbpd"]
-    assert float(cells[-5]) == round(ms, 3)
-    assert float(cells[-4]) == round(row["n_bonds"] / (ms * 1e-3) / 1e9, 2)
-    assert cells[-2] == f"{100 * row['fraction_of_triad']['cbpd']:.0f}%"
-    assert cells[-1] == f"{100 * g / peak:.0f}%"
+    fl = row["floor_ms_per_step"]["cbpd"]
+    assert float(cells[-7]) == round(ms, 3)
+    assert float(cells[-6]) == round(row["n_bonds"] / (ms * 1e-3) / 1e9, 2)
+    assert cells[-4] == f"{100 * row['fraction_of_triad']['cbpd']:.0f}%"
+    assert cells[-3] == f"{100 * g / peak:.0f}%"
+    assert float(cells[-2]) == round(fl, 3) and float(cells[-1]) == round(ms / fl, 2)
     for k in row["kernels"]["cbpd"]:
         assert k["kernel"] in out
+    assert f"{row['floor_ratio_cbpd_over_bond_based']:.2f}x the memory floor" in out
     assert gpu_table.main([str(rows), "--peak-gbs", "1000", "--expect-arch", "cuda"]) == 1
     assert gpu_table.main([str(rows), "--peak-gbs", "1000", "--expect-arch", row["arch"]]) == 0
 

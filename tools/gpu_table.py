@@ -10,7 +10,8 @@ line; other lines are skipped) against the card's peak memory bandwidth.
 ``KNOWN`` whose name matches. Per case and kernel: ms per step, bond updates per second,
 the achieved GB/s of the roofline (bytes per step from the field layout, see
 ``cbpd_taichi.bench.kernel_traffic``), its fraction of the triad that bench measured in the
-same run and of the card's peak.
+same run and of the card's peak, and the memory floor that bench measured (the same fields
+streamed with no arithmetic, ``cbpd_taichi.bench.FloorKernel``) with the time over it.
 """
 
 from __future__ import annotations
@@ -92,7 +93,7 @@ def table(rows: list[dict], peak_gbs: float | None) -> str:
     """One line per (case, precision, model), then its kernels indented."""
     head = (
         f"{'particles':>10} {'m':>2} {'prec':>4} {'model':<12} {'kernel':<13} {'ms/step':>9} {'Gbond/s':>8} "
-        f"{'GB/s':>7} {'of triad':>8} {'of peak':>7}"
+        f"{'GB/s':>7} {'of triad':>8} {'of peak':>7} {'floor ms':>9} {'x floor':>7}"
     )
     out = [head]
     for r in rows:
@@ -114,17 +115,23 @@ def table(rows: list[dict], peak_gbs: float | None) -> str:
             ft = (r.get("fraction_of_triad") or {}).get(model)
             bu = nb / (ms * 1e-3) / 1e9 if ms else None
             fp = g / peak_gbs if g is not None and peak_gbs else None
+            fl = (r.get("floor_ms_per_step") or {}).get(model)
             out.append(
                 f"{lead} {label:<12} {'whole step':<13} {ms:>9.3f} {_f(bu, '8.2f')} {_f(g, '7.0f')} "
-                f"{_pct(ft):>8} {_pct(fp):>7}"
+                f"{_pct(ft):>8} {_pct(fp):>7} {_f(fl, '9.3f')} {_f(ms / fl if fl else None, '7.2f')}"
             )
             for k in (r.get("kernels") or {}).get(model) or ():
                 kg = k.get("gbytes_per_s")
                 kp = kg / peak_gbs if kg is not None and peak_gbs else None
                 out.append(
                     f"{'':>10} {'':>2} {'':>4} {'':<12} {k['kernel']:<13} {k['ms']:>9.3f} {'':>8} {_f(kg, '7.0f')} "
-                    f"{_pct(k.get('fraction_of_triad')):>8} {_pct(kp):>7}"
+                    f"{_pct(k.get('fraction_of_triad')):>8} {_pct(kp):>7} {_f(k.get('floor_ms'), '9.3f')} "
+                    f"{_f(k.get('over_floor'), '7.2f')}"
                 )
+        fr = r.get("floor_ratio_cbpd_over_bond_based")
+        if fr:
+            rr = r.get("ratio_cbpd_over_bond_based")
+            out.append(f"{'':>10} CBPD / bond-based: {_f(rr, '.2f')}x the time, {fr:.2f}x the memory floor")
     return "\n".join(out)
 
 
