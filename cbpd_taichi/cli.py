@@ -652,7 +652,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--all",
         action="store_true",
         help="square lattices of ~10k, 100k, 1M particles, m = 3 and 6, f64 and f32 "
-        "(one line per case; a few minutes on a 2-core CPU)",
+        "(one line per case; about 9 minutes on a 2-core CPU)",
     )
     b.add_argument("--sizes", default=None, help="with --all: subset of 10k,100k,1M")
     b.add_argument("--m", default=None, help="with --all: subset of the horizons, e.g. 3 or 3,6")
