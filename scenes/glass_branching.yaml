@@ -27,7 +27,7 @@
 #     symmetric branches), maximum speed 2008 m/s (0.64 c_R, c_R = 3156 m/s), a branch at the
 #     right edge at 41.2 us; energy balance error 0.012 %; 64,000 particles, 878 steps.
 #   bond-based (variant): initiation 9.1 us, branching at 21.2 us at x = 67.7 mm, maximum
-#     speed 1884 m/s (0.62 c_R, c_R = 3058 m/s); energy balance error 0.016 %.
+#     speed 1884 m/s (0.62 c_R, c_R = 3058 m/s); energy balance error 0.027 %.
 # Variants (documented --set overrides):
 #   bond-based PD as in Ha & Bobaru: --set material.model=bond_based --set material.nu=0.333333333333
 #   coarser, PDMATLAB2D's resolution (m = 3): --set lattice.dx=0.000333333 --set boundary.0.region.y=[0.0396,0.04]
