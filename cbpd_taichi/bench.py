@@ -4,10 +4,12 @@
   the O(N) conjugated-bond kernel, the paper's Algorithm-1 kernel and standard
   bond-based PD, in one run (``python -m cbpd_taichi bench``).
 * :func:`run_all`: square lattices of about 10k, 100k and 1M particles for m = 3
-  and m = 6, in f64 and f32 (``bench --all``). Each (case, precision, kernel)
-  starts a fresh Taichi runtime (``ti.reset()`` then :func:`cbpd_taichi.init` with
-  ``offline_cache=False``), so the compile time is a cold-cache JIT figure and the
-  fields of one case are freed before the next. Reported per case: ms/step,
+  and m = 6, in f64 and f32 (``bench --all``). Each (case, precision) starts a fresh
+  Taichi runtime (``ti.reset()`` then :func:`cbpd_taichi.init` with
+  ``offline_cache=False``) for the O(N) and bond-based kernels, timed in it with their
+  repeats interleaved where both solvers fit in memory at once (else each in a runtime of
+  its own), and another for Algorithm 1; so the compile time is a cold-cache JIT figure
+  and the fields of one case are freed before the next. Reported per case: ms/step,
   particle-steps/s, bond updates/s (directed bonds x steps / s), bytes of all the
   solver's Taichi fields per particle (from field shapes and dtypes) and the time of
   Solver construction + first two steps (``compile_s``, cold kernel cache).
@@ -683,24 +685,40 @@ def time_model(
     return out
 
 
-def time_interleaved(spec, models, n_steps: int, repeats: int = 9, triad_gbs: float | None = None) -> dict:
+def time_interleaved(
+    spec,
+    models,
+    n_steps: int | None,
+    repeats: int = 9,
+    triad_gbs: float | None = None,
+    target_s: float = 0.1,
+    max_steps: int = 200,
+) -> dict:
     """``time_model`` for several models in one runtime, their repeats interleaved
     (A, B, A, B, ...), so that a burst of load on the machine hits all of them; then the
     kernels timed alone and their memory floors (:class:`FloorKernel`), interleaved the
-    same way."""
+    same way. ``n_steps`` per repeat (``None``: for each model as many as take about
+    ``target_s``, 1 to ``max_steps``)."""
     prep = {m: _prepare(spec, m) for m in models}
+    steps = {}
+    for m in models:
+        if n_steps is None:
+            one = _timed(prep[m][0], 1)
+            steps[m] = int(min(max_steps, max(1, round(target_s / max(one, 1e-6)))))
+        else:
+            steps[m] = n_steps
     best = {m: float("inf") for m in models}
     for _ in range(repeats):
         for m in models:
-            best[m] = min(best[m], _timed(prep[m][0], n_steps))
+            best[m] = min(best[m], _timed(prep[m][0], steps[m]))
     kt = {m: [] for m in models}
     ft = {m: [] for m in models}
     fl = {m: {k: FloorKernel(prep[m][0], k) for k in kernel_traffic(prep[m][0])} for m in models}
     try:
         for _ in range(repeats):
             for m in models:
-                kt[m].append(_kernel_times(prep[m][0], n_steps))
-                ft[m].append(_floor_times(prep[m][0], n_steps, fl[m]))
+                kt[m].append(_kernel_times(prep[m][0], steps[m]))
+                ft[m].append(_floor_times(prep[m][0], steps[m], fl[m]))
     finally:
         for f in (f for d in fl.values() for f in d.values()):
             f.destroy()
@@ -710,7 +728,7 @@ def time_interleaved(spec, models, n_steps: int, repeats: int = 9, triad_gbs: fl
             best[m],
             prep[m][1],
             prep[m][2],
-            n_steps,
+            steps[m],
             repeats,
             _best_kernel_times(kt[m]),
             triad_gbs,
@@ -833,7 +851,11 @@ def run_case(
     """Yield one result dict per precision for a square lattice of ~ALL_SIZES[size] particles.
 
     The triad (``measure_triad``) is measured in a fresh runtime before the case's kernels
-    and after them, the faster one kept for the roofline's fractions."""
+    and after them, the faster one kept for the roofline's fractions. The O(N) and
+    bond-based kernels run in one runtime with their repeats interleaved
+    (:func:`time_interleaved`, ``interleaved`` True in the result) where both solvers fit in
+    ``mem_limit`` (default: the memory available) at once, else each in a fresh runtime;
+    Algorithm 1 in a runtime of its own."""
     side = int(round(math.sqrt(ALL_SIZES[size])))
     t0 = time.perf_counter()
     if spec is None:
@@ -869,23 +891,39 @@ def run_case(
         fresh_runtime(arch, prec)
         triad0 = measure_triad(triad_mib)
         ms, comp, mem, steps, notes, jit, res = {}, {}, {}, {}, {}, {}, {}
+        # CBPD and bond-based PD in one runtime, their repeats interleaved, where both fit in
+        # memory at once; else (and Algorithm 1 always) each in a fresh runtime of its own
+        pair = ("cbpd", "bond_based")
+        both = est + estimate_field_bytes(n, nb, prec, "bond_based") + 60 * nb
+        together = {}
+        if avail is None or both <= 0.8 * avail:
+            fresh_runtime(arch, prec)
+            r["arch"] = arch_name()
+            together = time_interleaved(
+                spec, pair, None, repeats=repeats, triad_gbs=triad0["gbytes_per_s"], target_s=target_s
+            )
+            gc.collect()
+        r["interleaved"] = sorted(together) == sorted(pair)
         for model in MODELS:
             why = algorithm1_skip(n, m) if model == "algorithm1" else None
             if why:
                 ms[model] = comp[model] = mem[model] = steps[model] = jit[model] = res[model] = None
                 notes[model] = why
                 continue
-            fresh_runtime(arch, prec)
-            r["arch"] = arch_name()
-            t = time_model(
-                spec,
-                model,
-                None,
-                repeats=repeats,
-                target_s=target_s,
-                max_steps=(20 if m <= 3 else 2) if model == "algorithm1" else 200,
-                triad_gbs=triad0["gbytes_per_s"],
-            )
+            if model in together:
+                t = together[model]
+            else:
+                fresh_runtime(arch, prec)
+                r["arch"] = arch_name()
+                t = time_model(
+                    spec,
+                    model,
+                    None,
+                    repeats=repeats,
+                    target_s=target_s,
+                    max_steps=(20 if m <= 3 else 2) if model == "algorithm1" else 200,
+                    triad_gbs=triad0["gbytes_per_s"],
+                )
             res[model] = t
             ms[model], comp[model], steps[model] = t["ms_per_step"], t["compile_s"], t["steps"]
             mem[model] = t["field_bytes"] / n

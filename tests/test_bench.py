@@ -2,6 +2,9 @@
 themselves are never asserted)."""
 
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -185,6 +188,42 @@ def test_bench_json_carries_the_roofline():
     assert r["kernels"]["algorithm1"] is None and r["bytes_per_step"]["algorithm1"] is None
     text = bench.format_table(r)
     assert "roofline" in text and "m._sums" in text and "of triad" in text and "x floor" in text
+
+
+_RUN_CASE = r"""
+import json
+from cbpd_taichi import bench
+spec = bench.square_specimen(12, 12, 3)
+one = bench.estimate_field_bytes(spec.n, spec.family.n_bonds, "f64") + 60 * spec.family.n_bonds
+both = one + bench.estimate_field_bytes(spec.n, spec.family.n_bonds, "f64", "bond_based")
+out = []
+for lim in (None, int((one + both) / 2 / 0.8)):
+    for r in bench.run_case("10k", 3.0, ("f64",), spec=spec, target_s=0.005, repeats=2, triad_mib=2, mem_limit=lim):
+        out.append(r)
+print(json.dumps(out))
+"""
+
+
+def test_bench_all_case_interleaves_the_pair_where_both_fit():
+    """A ``bench --all`` case (``run_case``, in a subprocess: it resets the Taichi runtime)
+    times CBPD and bond-based PD in one runtime, their repeats interleaved, when both
+    solvers fit in the memory at once, and one after the other in runtimes of their own when
+    only one fits; either way with the floors, and the ratios from the times reported."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    p = subprocess.run(
+        [sys.executable, "-c", _RUN_CASE], cwd=ROOT, env=env, capture_output=True, text=True, timeout=600
+    )
+    assert p.returncode == 0, p.stderr[-3000:]
+    rows = json.loads(p.stdout.strip().splitlines()[-1])
+    assert [r["interleaved"] for r in rows] == [True, False]
+    for r in rows:
+        assert not r.get("skipped") and r["precision"] == "f64"
+        ms = r["ms_per_step"]
+        assert all(ms[k] > 0 for k in ("cbpd", "bond_based", "algorithm1"))
+        assert np.isclose(r["ratio_cbpd_over_bond_based"], ms["cbpd"] / ms["bond_based"])
+        f = r["floor_ms_per_step"]
+        assert f["cbpd"] > 0 and f["bond_based"] > 0
+        assert np.isclose(r["floor_ratio_cbpd_over_bond_based"], f["cbpd"] / f["bond_based"])
 
 
 def test_triad_is_positive_and_correct():
