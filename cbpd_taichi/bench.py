@@ -420,14 +420,14 @@ class FloorKernel:
         self._tree.destroy()
 
 
-def _floor_times(s, n_calls: int, floors: dict | None = None) -> dict:
-    """Seconds per call of each kernel's :class:`FloorKernel` (``n_calls`` back to back,
-    then ``ti.sync()``); ``floors``: those built before (kernel -> FloorKernel)."""
+def _floor_times(s, n_calls: int, floors: dict) -> dict:
+    """Seconds per call of each kernel's :class:`FloorKernel` of ``floors`` (kernel ->
+    FloorKernel), ``n_calls`` back to back, then ``ti.sync()``."""
     import taichi as ti
 
     out = {}
     for name in kernel_traffic(s):
-        f = floors[name] if floors else FloorKernel(s, name)
+        f = floors[name]
         f.call()  # compiled outside the timing
         ti.sync()
         t0 = time.perf_counter()
@@ -435,8 +435,6 @@ def _floor_times(s, n_calls: int, floors: dict | None = None) -> dict:
             f.call()
         ti.sync()
         out[name] = (time.perf_counter() - t0) / n_calls
-        if not floors:
-            f.destroy()
     return out
 
 
@@ -658,7 +656,6 @@ def time_model(
     target_s: float = 0.1,
     max_steps: int = 200,
     triad_gbs: float | None = None,
-    floors: bool = True,
 ) -> dict:
     """Time ``model`` on ``spec`` in the current Taichi runtime.
 
@@ -668,8 +665,7 @@ def time_model(
     repeats and their minimum: this VM's timings have bursts of other load. Then as many
     repeats (2 where a repeat lasts over a second) with each kernel timed alone
     (``_kernel_times``, best per kernel) for the ``roofline`` (fractions of ``triad_gbs``, GB/s),
-    and with ``floors`` each kernel's measured memory floor (:class:`FloorKernel`, as many
-    repeats).
+    and each kernel's measured memory floor (:class:`FloorKernel`, as many repeats).
     """
     s, construct_s, first_step_s = _prepare(spec, model)
     if n_steps is None:
@@ -679,7 +675,7 @@ def time_model(
     # the kernels alone: as many repeats, 2 where a repeat takes over a second (Algorithm 1)
     k_repeats = repeats if best * n_steps < 1.0 else min(repeats, 2)
     kt = _best_kernel_times([_kernel_times(s, n_steps) for _ in range(k_repeats)])
-    ft = _floors(s, n_steps, k_repeats) if floors else None
+    ft = _floors(s, n_steps, k_repeats)
     out = _result(s, best, construct_s, first_step_s, n_steps, repeats, kt, triad_gbs, ft)
     del s
     return out
