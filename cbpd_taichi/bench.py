@@ -438,14 +438,23 @@ def _floor_times(s, n_calls: int, floors: dict) -> dict:
     return out
 
 
-def _floors(s, n_calls: int, repeats: int) -> dict:
-    """Best of ``repeats`` of :func:`_floor_times` (the floor kernels built once)."""
-    fl = {k: FloorKernel(s, k) for k in kernel_traffic(s)}
+@contextlib.contextmanager
+def _floor_kernels(s):
+    """The :class:`FloorKernel` of each kernel of ``s`` (kernel -> FloorKernel), freed after."""
+    fl = {}
     try:
-        return _best_kernel_times([_floor_times(s, n_calls, fl) for _ in range(repeats)])
+        for k in kernel_traffic(s):
+            fl[k] = FloorKernel(s, k)
+        yield fl
     finally:
         for f in fl.values():
             f.destroy()
+
+
+def _floors(s, n_calls: int, repeats: int) -> dict:
+    """Best of ``repeats`` of :func:`_floor_times` (the floor kernels built once)."""
+    with _floor_kernels(s) as fl:
+        return _best_kernel_times([_floor_times(s, n_calls, fl) for _ in range(repeats)])
 
 
 def _resolve(solver, path: str):
@@ -709,15 +718,12 @@ def time_interleaved(
             best[m] = min(best[m], _timed(prep[m][0], steps[m]))
     kt = {m: [] for m in models}
     ft = {m: [] for m in models}
-    fl = {m: {k: FloorKernel(prep[m][0], k) for k in kernel_traffic(prep[m][0])} for m in models}
-    try:
+    with contextlib.ExitStack() as stack:
+        fl = {m: stack.enter_context(_floor_kernels(prep[m][0])) for m in models}
         for _ in range(repeats):
             for m in models:
                 kt[m].append(_kernel_times(prep[m][0], steps[m]))
                 ft[m].append(_floor_times(prep[m][0], steps[m], fl[m]))
-    finally:
-        for f in (f for d in fl.values() for f in d.values()):
-            f.destroy()
     return {
         m: _result(
             prep[m][0],

@@ -116,9 +116,10 @@ def table(rows: list[dict], peak_gbs: float | None) -> str:
             bu = nb / (ms * 1e-3) / 1e9 if ms else None
             fp = g / peak_gbs if g is not None and peak_gbs else None
             fl = (r.get("floor_ms_per_step") or {}).get(model)
+            of = (r.get("over_floor") or {}).get(model)
             out.append(
                 f"{lead} {label:<12} {'whole step':<13} {ms:>9.3f} {_f(bu, '8.2f')} {_f(g, '7.0f')} "
-                f"{_pct(ft):>8} {_pct(fp):>7} {_f(fl, '9.3f')} {_f(ms / fl if fl else None, '7.2f')}"
+                f"{_pct(ft):>8} {_pct(fp):>7} {_f(fl, '9.3f')} {_f(of, '7.2f')}"
             )
             for k in (r.get("kernels") or {}).get(model) or ():
                 kg = k.get("gbytes_per_s")

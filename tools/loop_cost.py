@@ -16,8 +16,8 @@ taken from ``llc``'s host detection (``-mcpu=native``).
 On this project's VM (Sapphire Rapids, f64; README "Performance"):
 bond-based 52 instructions per 4 bonds, 2 gathers; the O(N) model's first pass (failure,
 sums, stretch force) about 118 with 5 gathers, its second pass (pair force, kick) about 88
-with 5 gathers: 3.9x bond-based's instructions per step, which takes 2.3-4.8x its time
-(`bench`; the ratio moves with the VM's load).
+with 5 gathers: 3.9x bond-based's instructions per step, which takes 2.8-4.3x its time
+(`bench --all`; the ratio moves with the VM's load).
 """
 
 from __future__ import annotations
