@@ -30,7 +30,10 @@
 #   Not converged: the kink at the tip (angle_deg, 1.5-3 delta: 46 / 68 / 61.5 / 63.8 deg).
 #   With the pushed strip a crack grows from the far edge at every dx (from 29-41 us); with the
 #   projectile it comes later (32 us at dx = 1 and 0.75 mm) and at dx = 0.5 mm only at 88 us, and
-#   the dissipated energy is 15-32 % lower.
+#   the dissipated energy is 15-32 % lower. The failure criterion does not remove it either
+#   (kalthoff_criterion.yaml, dx = 1 mm): with the paper's Eq. 41 critical energy it comes at
+#   25.3 us (branching at 29.6 us); with compressed bonds breaking too, the pushed strip's bonds
+#   fail at once and no crack leaves a notch tip. The experiment shows no far-edge crack.
 # Measured (this code, f64; sweep kalthoff_winkler; angle_deg of the crack analysis, the
 #   direction 1.5-3 delta from the tip, mean of the two cracks):
 #   default (nu = 0.3, dx = 0.5 mm): the cracks leave both notch tips at 15.8 us at 61.5 deg and

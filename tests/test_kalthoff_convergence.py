@@ -161,6 +161,52 @@ def test_quick_study_end_to_end_and_mirror_notches_give_mirror_cracks(tmp_path):
     assert md.with_suffix(".png").stat().st_size > 1000
 
 
+def test_over_fracture_findings_count_the_runs_and_name_those_like_the_experiment():
+    """The report's over-fracture sentences are counted from the rows: a far-edge crack, notch
+    cracks and branching per group (pushed strip, projectile, other criteria), and the runs with
+    notch cracks and no far-edge crack named as those that look like the experiment."""
+
+    def r(label, far, angle=65.0, branch=40e-6, dx=1e-3, m=3):
+        row = _r(label, dx, m, 0.0, 0.0)
+        row.update(t_far_edge=far, t_branch=branch, status="ok", angle_mean=angle)
+        return row
+
+    rows = [
+        r("m3_dx1", 29e-6),
+        r("m3_dx1_q", 30e-6),
+        r("p_dx1", 32e-6, branch=None),
+        r("c_eq41", 25e-6),
+        r("c_any", None, angle=None, branch=None),
+    ]
+    text = KC.over_findings(rows)
+    assert "pushed-strip runs (every dx and m): a crack from the far edge in 2 of 2 (from 29.0 us)" in text
+    assert "projectile runs: a crack from the far edge in 1 of 1" in text and "branching in 0 of 1" in text
+    assert "another criterion: a crack from the far edge in 1 of 2" in text
+    assert "cracks from the notch tips in 1 of 2" in text
+    assert "No run here reproduces that" in text  # c_any has no far-edge crack, but no notch crack either
+    rows[2]["t_far_edge"] = None
+    assert "Runs that reproduce that: p_dx1." in KC.over_findings(rows)
+    assert [x["label"] for x in KC.series(rows)["criterion"]] == ["c_eq41", "c_any"]
+
+
+def test_the_criterion_runs_differ_from_the_reference_run_in_their_criterion_only():
+    """kalthoff_criterion.yaml: both runs at the study's m3_dx1 (dx = thickness = 1 mm, m = 3),
+    one with the paper's Eq. 41 critical energy, one with compressed bonds breaking."""
+    from cbpd_taichi import sweep
+
+    sw = sweep.load_sweep(KC.CRITERION)
+    got = {}
+    for run in sw.runs:
+        kv = dict(o.split("=", 1) for o in run.overrides)  # base first, the run's own after
+        assert float(kv["lattice.dx"]) == float(kv["material.thickness"]) == 1e-3, run.label
+        assert "horizon.m" not in kv, run.label
+        got[run.label] = {k: v for k, v in kv.items() if k.startswith("material.") and k != "material.thickness"}
+    assert got == {
+        "c_eq41": {"material.critical_energy": "paper_eq41"},
+        "c_any": {"material.tension_only": "false"},
+    }
+
+
 REPORT = ROOT / "docs" / "verification" / "kalthoff_convergence.json"
 STORED = json.loads(REPORT.read_text()) if REPORT.is_file() else {"rows": [], "judged": []}
 
@@ -172,7 +218,7 @@ def test_the_committed_report_is_the_tools_reading_of_its_runs():
     from cbpd_taichi import sweep
 
     assert STORED["rows"] and not STORED["quick"]
-    labels = [r.label for f in (KC.SWEEP, KC.PROJECTILE) for r in sweep.load_sweep(f).runs]
+    labels = [r.label for f in (KC.SWEEP, *(f for f, _ in KC.COMPANIONS)) for r in sweep.load_sweep(f).runs]
     assert [r["label"] for r in STORED["rows"]] == labels
     assert [list(j) for j in KC.judge(STORED["rows"])] == STORED["judged"]
 

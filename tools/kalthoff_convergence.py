@@ -4,6 +4,14 @@ docs/verification/kalthoff_convergence.md (with .json and .png beside it).
     python tools/kalthoff_convergence.py --run out/kalthoff_convergence   # run the sweep, then report
     python tools/kalthoff_convergence.py --report out/kalthoff_convergence  # report an existing folder
     python tools/kalthoff_convergence.py --run DIR --quick --only m3_dx1 m3_dx1_q --out DIR/kc.md  # smoke test
+    python tools/kalthoff_convergence.py --run DIR --only c_eq41 c_any --merge  # add runs to the report
+
+The companions, run into ``DIR_projectile`` and ``DIR_criterion``: the plate struck by the
+projectile (``scenes/sweeps/kalthoff_projectile.yaml``) and two other failure criteria at
+dx = 1 mm (``scenes/sweeps/kalthoff_criterion.yaml``), both for issue 24 item 8 (where the
+branching and the crack from the far edge come from). ``--merge`` starts from the rows of the
+committed report's .json and replaces or adds the runs found, so one run can be added or redone
+without the whole study.
 
 The runs are those of ``scenes/sweeps/kalthoff_convergence.yaml`` (a sweep: ``--run`` starts
 ``python -m cbpd_taichi sweep`` on it, which keeps the finished runs of an interrupted study when
@@ -39,6 +47,10 @@ ROOT = Path(__file__).resolve().parent.parent
 SWEEP = ROOT / "scenes" / "sweeps" / "kalthoff_convergence.yaml"
 # the projectile instead of the pushed strip (issue 24, item 8), run into ``<DIR>_projectile``
 PROJECTILE = ROOT / "scenes" / "sweeps" / "kalthoff_projectile.yaml"
+# the failure criterion varied at dx = 1 mm (issue 24, item 8), run into ``<DIR>_criterion``
+CRITERION = ROOT / "scenes" / "sweeps" / "kalthoff_criterion.yaml"
+# the companion sweeps: (file, the suffix of their folder beside DIR)
+COMPANIONS = ((PROJECTILE, "_projectile"), (CRITERION, "_criterion"))
 OUT_MD = ROOT / "docs" / "verification" / "kalthoff_convergence.md"
 WINDOW = (0.005, 0.025)  # the direction's window [m] from the tip
 NOTCH_TIP_X = 0.05  # [m]
@@ -148,8 +160,9 @@ def _scene_of(run_dir: Path) -> dict:
 
 
 def series(rows: list) -> dict:
-    """The rows by series: ``fixed_m`` (m = 3; notches as given and moved, by dx) and
-    ``fixed_delta`` (delta = 3 mm, by m)."""
+    """The rows by series: ``fixed_m`` (m = 3; notches as given and moved, by dx),
+    ``fixed_delta`` (delta = 3 mm, by m), ``projectile`` (by dx) and ``criterion`` (the other
+    failure criteria at dx = 1 mm)."""
     by = {r["label"]: r for r in rows}
     fixed_m = []
     for r in rows:
@@ -163,7 +176,8 @@ def series(rows: list) -> dict:
     ]
     delta.sort(key=lambda r: r["m"])
     projectile = sorted((r for r in rows if r["label"].startswith("p_")), key=lambda r: -r["dx"])
-    return {"fixed_m": fixed_m, "fixed_delta": delta, "projectile": projectile}
+    criterion = [r for r in rows if r["label"].startswith("c_")]
+    return {"fixed_m": fixed_m, "fixed_delta": delta, "projectile": projectile, "criterion": criterion}
 
 
 def judge(rows: list) -> list:
@@ -192,7 +206,9 @@ def judge(rows: list) -> list:
                 )
             )
     diffs = [
-        (r["label"], r["mirror_diff"]) for r in rows if r["mirror_diff"] is not None and not r["label"].startswith("p_")
+        (r["label"], r["mirror_diff"])
+        for r in rows
+        if r["mirror_diff"] is not None and not r["label"].startswith(("p_", "c_"))
     ]
     if diffs:
         worst = max(diffs, key=lambda p: abs(p[1]))
@@ -227,6 +243,53 @@ OVER_HEAD = (
     "| dx [mm] | load | direction [deg] | crack start [us] | branching [us] | far-edge crack [us] "
     "| dissipated [J/m] | over G_c x length |\n|---:|---|---:|---:|---:|---:|---:|---:|\n"
 )
+
+
+CRIT_HEAD = (
+    "| criterion | direction [deg] | crack start [us] | branching [us] | far-edge crack [us] "
+    "| dissipated [J/m] | over G_c x length |\n|---|---:|---:|---:|---:|---:|---:|\n"
+)
+
+
+def over_findings(rows: list) -> str:
+    """What removes the branching and the far-edge crack, as the rows have it (a sentence per
+    fact, counted from the rows, not written in advance)."""
+    sr = series(rows)
+    study = [r for p in sr["fixed_m"] for r in p if r is not None] + sr["fixed_delta"]
+    groups = (
+        ("pushed-strip runs (every dx and m)", {r["label"]: r for r in study}.values()),
+        ("projectile runs", sr["projectile"]),
+        ("runs under another criterion", sr["criterion"]),
+    )
+    out = []
+    for name, rs in groups:
+        rs = [r for r in rs if r.get("status") == "ok"]
+        if not rs:
+            continue
+        far = [r for r in rs if r["t_far_edge"] is not None]
+        notch = [r for r in rs if r["angle_mean"] is not None]
+        out.append(
+            f"* {name}: a crack from the far edge in {len(far)} of {len(rs)}"
+            + (f" (from {min(r['t_far_edge'] for r in far) * 1e6:.1f} us)" if far else "")
+            + f"; cracks from the notch tips in {len(notch)} of {len(rs)}; branching in "
+            f"{sum(r['t_branch'] is not None for r in rs)} of {len(rs)}."
+        )
+    clean = [
+        r["label"]
+        for _, rs in groups
+        for r in rs
+        if r.get("status") == "ok" and r["t_far_edge"] is None and r["angle_mean"] is not None
+    ]
+    out.append(
+        "* The experiment shows the two cracks from the notch tips and no crack from the far edge. "
+        + (
+            f"Runs that reproduce that: {', '.join(clean)}."
+            if clean
+            else "No run here reproduces that: neither the projectile nor these criteria remove the "
+            "far-edge crack within the 90 us."
+        )
+    )
+    return "\n".join(out) + "\n"
 
 
 def _f(v, fmt="{:.1f}", scale=1.0):
@@ -306,6 +369,15 @@ def write(rows: list, md: Path, *, wall: float | None = None, quick: bool = Fals
         for kind, r in (("pushed strip", by_dx.get(round(pr["dx"], 9))), ("projectile", pr))
         if r is not None
     )
+    crit_rows = series(rows)["criterion"]
+    ref = by_dx.get(0.001)
+    crit = "".join(
+        f"| {name} | {_f(r['angle_mean'])} | {_f(r['t_crack_init'], '{:.1f}', 1e6)} "
+        f"| {_f(r['t_branch'], '{:.1f}', 1e6)} | {_f(r['t_far_edge'], '{:.1f}', 1e6)} "
+        f"| {_f(r['dissipated_per_thickness'], '{:.0f}')} | {_f(r['dissipation_per_crack_length'], '{:.2f}')} |\n"
+        for name, r in ([("scene default (m3_dx1)", ref)] if ref and crit_rows else [])
+        + [(f"{r['label']}: {r['note'].split(', ')[-1]}", r) for r in crit_rows]
+    )
     judged = "".join(f"| {c} | {'met' if ok else 'not met'} | {fig} |\n" for c, ok, fig in judge(rows))
     text = f"""# Kalthoff-Winkler: the crack direction against resolution
 
@@ -334,6 +406,15 @@ opposite edge). Dissipated energy per unit thickness, and over G_c times the tot
 ## Over-fracture: the pushed strip against the projectile
 
 {OVER_HEAD}{over}
+## Over-fracture: the failure criterion
+
+At dx = 1 mm, m = 3: the scene's criterion (bonds break in tension only, the critical energy
+w_c of G_c), the paper's printed Eq. 41 critical energy (an effective toughness of 0.28 G_c
+at h = dx) and bonds that break in compression too (`scenes/sweeps/kalthoff_criterion.yaml`).
+A crack from the notch tips has a direction; where none leaves them the row shows "-".
+
+{CRIT_HEAD}{crit}
+{over_findings(rows)}
 ## The issue's targets
 
 | claim | | measured |
@@ -370,8 +451,8 @@ def _labels(file: Path) -> list:
     return yaml.safe_load(file.read_text())["runs"]
 
 
-def _projectile_dir(folder: Path) -> Path:
-    return folder.parent / f"{folder.name}_projectile"
+def _companion_dir(folder: Path, suffix: str) -> Path:
+    return folder.parent / f"{folder.name}{suffix}"
 
 
 def main(argv=None) -> int:
@@ -383,18 +464,37 @@ def main(argv=None) -> int:
     p.add_argument("--only", nargs="+", default=None, help="these run labels only")
     p.add_argument("--workers", type=int, default=1)
     p.add_argument("--out", default=str(OUT_MD), help="the report (.md; .json and .png beside it)")
+    p.add_argument(
+        "--merge",
+        action="store_true",
+        help="start from the rows of the report's .json and replace (or add) the runs found in DIR",
+    )
     a = p.parse_args(argv)
     wall = None
     folder = Path(a.run or a.report)
     if a.run:
-        known = {r["label"] for f in (SWEEP, PROJECTILE) for r in _labels(f)}
+        files = (SWEEP, *(f for f, _ in COMPANIONS))
+        known = {r["label"] for f in files for r in _labels(f)}
         unknown = sorted(set(a.only or ()) - known)
         if unknown:
-            print(f"error: --only: no run {unknown} in {SWEEP.name} or {PROJECTILE.name}", file=sys.stderr)
+            print(f"error: --only: no run {unknown} in {', '.join(f.name for f in files)}", file=sys.stderr)
             return 2
         wall = run_sweep(folder, quick=a.quick, only=a.only, workers=a.workers)
-        wall += run_sweep(_projectile_dir(folder), quick=a.quick, only=a.only, workers=a.workers, file=PROJECTILE)
-    rows = rows_of(folder, a.only) + rows_of(_projectile_dir(folder), a.only, PROJECTILE)
+        for f, suffix in COMPANIONS:
+            wall += run_sweep(_companion_dir(folder, suffix), quick=a.quick, only=a.only, workers=a.workers, file=f)
+    rows = rows_of(folder, a.only)
+    for f, suffix in COMPANIONS:
+        rows += rows_of(_companion_dir(folder, suffix), a.only, f)
+    if a.merge:
+        js = Path(a.out).with_suffix(".json")
+        if not js.is_file():
+            print(f"error: --merge: no {js} to merge into", file=sys.stderr)
+            return 2
+        new = {r["label"] for r in rows}
+        old = json.loads(js.read_text())
+        rows = [r for r in old["rows"] if r["label"] not in new] + rows
+        # the study's wall time: the merged runs' and the earlier ones' (unknown if those are)
+        wall = None if wall is None or old.get("wall_s") is None else wall + old["wall_s"]
     if not rows:
         print(f"error: no finished run of {SWEEP.name} in {folder}", file=sys.stderr)
         return 1
