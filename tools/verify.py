@@ -588,13 +588,6 @@ def lefm_growth(
     a_arr = np.array(a_list)
     own_b = [plate[bi] == k for k in range(nk)]
 
-    thick = spec.material.thickness
-
-    def plate_diss():
-        """Energy dissipated by broken bonds so far [J], per plate."""
-        d = sv.diss.to_numpy()
-        return np.array([d[own[k]].sum() for k in range(nk)])
-
     def tips(state):
         out = []
         for k in range(nk):
@@ -653,8 +646,6 @@ def lefm_growth(
         lam = new
         was, lam_level = active.copy(), lam.copy()
         broken_level = np.zeros(nk, int)
-        diss_start = plate_diss()
-        tip_start = tips(sv.bond_state())
         for _ in range(max_cycles):
             s0 = steps
             converged &= relax()
@@ -693,22 +684,12 @@ def lefm_growth(
             inc = step
             continue
         tip = tips(sv.bond_state())
-        diss_end = plate_diss()
         for k in np.flatnonzero(was):
             history[k].append(
                 {
                     "lam": float(lam_level[k]),
                     "growth": float((tip[k] - a_list[k]) / delta),
                     "broken": int(broken_level[k]),
-                    # energy the bonds broken in this level dissipated [J], over G_c times the
-                    # area the tip swept in it (the lattice's fracture energy per G_c; NaN if
-                    # the tip did not move)
-                    "dissipated": float(diss_end[k] - diss_start[k]),
-                    "g_ratio": float(
-                        (diss_end[k] - diss_start[k]) / (G_C * thick * (tip[k] - tip_start[k]))
-                        if tip[k] > tip_start[k]
-                        else math.nan
-                    ),
                 }
             )
     rows = []
