@@ -32,11 +32,12 @@ How each test fails (what it guards):
 from __future__ import annotations
 
 import functools
+import json
 import math
 from pathlib import Path
 
 import pytest
-from helpers import load_tool
+from helpers import load_tool, study_targets
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -289,6 +290,25 @@ def test_kink_bond_ratios_are_the_solvers(kind):
     ref = sim.solver.bond_energy_ratio()
     assert ref.max() > 0.1
     assert per == pytest.approx(ref, rel=1e-9, abs=1e-12)
+
+
+KINK_REPORT = ROOT / "docs" / "verification" / "kink.json"
+KINK_STORED = json.loads(KINK_REPORT.read_text()) if KINK_REPORT.is_file() else {"runs": [], "judged": []}
+
+
+def test_the_kink_study_s_claims_are_the_tools_reading_of_its_runs():
+    """docs/verification/kink.json: every material and both loads run, and the judged claims are
+    what ``tools/kink.py`` computes from the stored runs (a claim edited by hand fails)."""
+    runs = KINK_STORED["runs"]
+    assert {(r["kind"], r["mode"]) for r in runs} == {(k, m) for k in K.KINDS for m in ("II", "mixed")}
+    assert [list(j) for j in K.judge(runs, KINK_STORED.get("orientations", ()))] == KINK_STORED["judged"]
+
+
+@pytest.mark.parametrize("claim,met,figure", study_targets(KINK_STORED["judged"]))
+def test_each_kink_target_of_the_study(claim, met, figure):
+    """Issue 24 item 4's aim (within 5 deg of MTS), per model and load, as the committed study
+    measured it: asserted where met, strictly xfailed with the figure where not."""
+    assert met, f"{claim}: {figure}"
 
 
 # measured at this coarse resolution (dx = 1 mm, m = 3, R = 6 delta; docs/verification/kink.md has

@@ -386,6 +386,48 @@ FINDINGS = [
 ]
 
 
+def judge(results: list, orientations=()) -> list:
+    """(claim, met, figure) of the issue's aim (item 4: within ``BAND`` deg of MTS at the finest
+    affordable resolution, for each model and load), from the rows: per material and load, the
+    finest run on the unturned lattice with tension-only bonds (smallest dx, then largest m),
+    and the mean over the lattice orientations where they were run."""
+    out = []
+    for kind in KINDS:
+        for mode in MODES:
+            rs = [
+                r
+                for r in results
+                if r["kind"] == kind
+                and r["mode"] == mode
+                and r["tension_only"]
+                and not r.get("lattice_angle")
+                and r["angle_deg"] is not None
+            ]
+            if rs:
+                f = min(rs, key=lambda r: (r["dx"], -r["m"]))
+                out.append(
+                    (
+                        f"{LABEL[kind]}, {MODE_LABEL[mode]}: the kink within {BAND:g} deg of MTS at the finest "
+                        f"resolution run (dx = {f['dx'] * 1e3:g} mm, m = {f['m']:g})",
+                        abs(f["diff_deg"]) <= BAND,
+                        f"{f['angle_deg']:.1f} deg against {f['mts_deg']:.1f} deg: {f['diff_deg']:+.1f} deg",
+                    )
+                )
+            os_ = [r for r in orientations if r["kind"] == kind and r["mode"] == mode and r["angle_deg"] is not None]
+            if len(os_) > 1:
+                mean = float(np.mean([r["angle_deg"] for r in os_]))
+                dm = mean - os_[0]["mts_deg"]
+                out.append(
+                    (
+                        f"{LABEL[kind]}, {MODE_LABEL[mode]}: the mean kink over {len(os_)} lattice orientations "
+                        f"(dx = {os_[0]['dx'] * 1e3:g} mm, m = {os_[0]['m']:g}) within {BAND:g} deg of MTS",
+                        abs(dm) <= BAND,
+                        f"{mean:.1f} deg against {os_[0]['mts_deg']:.1f} deg: {dm:+.1f} deg",
+                    )
+                )
+    return out
+
+
 def _fmt(v, p=1):
     return "-" if v is None else f"{v:.{p}f}"
 
@@ -554,6 +596,14 @@ def write_md(results: list, path: Path, *, wall: float, orientations=(), notes=(
                     f"{_fmt(dm)} | {'yes' if ok else '**no**'} |"
                 )
         w("")
+    judged = judge(results, orientations)
+    if judged:
+        w("## The issue's targets\n")
+        w("| claim | | measured |")
+        w("|---|---|---|")
+        for c, ok, fig in judged:
+            w(f"| {c} | {'met' if ok else 'not met'} | {fig} |")
+        w("")
     if notes:
         w("## Findings\n")
         L += notes
@@ -580,6 +630,8 @@ def main(argv=None) -> int:
     raw = out_md.with_suffix(".json")
     if a.report_only:
         d = json.loads(raw.read_text())
+        d["judged"] = [list(j) for j in judge(d["runs"], d.get("orientations", ()))]
+        raw.write_text(json.dumps(d))
         md = write_md(d["runs"], out_md, wall=d["wall_s"], orientations=d.get("orientations", ()), notes=FINDINGS)
         print(f"wrote {md}")
         return 0
@@ -591,7 +643,10 @@ def main(argv=None) -> int:
         runs, orient = [], []
 
         def save():
-            raw.write_text(json.dumps({"runs": runs, "orientations": orient, "wall_s": time.time() - t0}))
+            judged = [list(j) for j in judge(runs, orient)]
+            raw.write_text(
+                json.dumps({"runs": runs, "orientations": orient, "wall_s": time.time() - t0, "judged": judged})
+            )
 
         for mode, dx, m in SERIES:
             for kind in a.kinds:
