@@ -311,6 +311,44 @@ def test_each_kink_target_of_the_study(claim, met, figure):
     assert met, f"{claim}: {figure}"
 
 
+LG = load_tool("lefm_growth")
+LG_RUNS = LG.load_runs(ROOT / "docs" / "verification" / "lefm_growth.json")
+LG_STORED = json.loads((ROOT / "docs" / "verification" / "lefm_growth.json").read_text())
+
+
+def test_the_lefm_growth_study_s_claims_are_the_tools_reading_of_its_runs():
+    """docs/verification/lefm_growth.json: three resolutions of CBPD (nu = 0.2), four tip offsets
+    each, and the judged claims are what ``tools/lefm_growth.py`` computes from the runs."""
+    assert sorted(r["dx"] for r in LG_RUNS) == [1e-3, 1.5e-3, 2e-3]
+    # every plate grew ("not converged" flags ADR's step cap in cycles after a crack had started
+    # to run, which the report lists)
+    assert all(len(r["rows"]) == 4 and all(math.isfinite(row["ratio"]) for row in r["rows"]) for r in LG_RUNS)
+    assert [list(j) for j in LG.judge(LG_RUNS)] == LG_STORED["judged"]
+
+
+@pytest.mark.parametrize("claim,met,figure", study_targets(LG_STORED["judged"]))
+def test_each_lefm_growth_claim_of_the_study(claim, met, figure):
+    """Issue 24 item 5 as the committed study measured it: asserted where met, strictly xfailed
+    with the figure where not (the growth load does not approach LEFM as dx falls at m = 3)."""
+    assert met, f"{claim}: {figure}"
+
+
+def test_the_growth_extrapolation_recovers_a_line_and_needs_three_resolutions():
+    """``extrapolate``: mean = r_inf + c delta / a fitted exactly on runs built from a line, and
+    None from two resolutions."""
+
+    def run(dx, a_over_delta):
+        delta = 3 * dx
+        a = a_over_delta * delta
+        return {"dx": dx, "delta": delta, "rows": [{"a": a}], "mean_ratio": 1.2 - 0.3 / a_over_delta}
+
+    rs = [run(2e-3, 3.0), run(1e-3, 6.0), run(1.5e-3, 4.0)]
+    r_inf, c = LG.extrapolate(rs)
+    assert r_inf == pytest.approx(1.2, abs=1e-12) and c == pytest.approx(-0.3, abs=1e-12)
+    assert LG.fit_x(rs) == pytest.approx([1 / 3, 1 / 4, 1 / 6])  # coarsest first
+    assert LG.extrapolate(rs[:2]) is None
+
+
 # measured at this coarse resolution (dx = 1 mm, m = 3, R = 6 delta; docs/verification/kink.md has
 # the series): bond-based PD kinks at -60.4 deg, 10.2 deg short of MTS's -70.5 deg (-60.4 deg at
 # R = 10 and 13 delta too). The square lattice at m = 3 has no bond direction between 63.4 deg (the

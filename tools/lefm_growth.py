@@ -20,6 +20,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -28,6 +30,83 @@ def _verify():
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+BAND = 0.15  # |growth / LEFM - 1|: the band of report.md's LEFM initiation check (verify.BANDS["lefm"])
+
+
+def judge(runs: list) -> list:
+    """(claim, met, figure) of the study, per model over its resolutions (coarsest to finest):
+    the mean growth load within ``BAND`` of LEFM at every resolution; the growth spread over the
+    tip offsets below the onset spread at every resolution; the spread, and the mean's distance
+    from LEFM, smaller at the finest resolution than at the coarsest (what convergence to LEFM
+    would show)."""
+    V = _verify()
+    out = []
+    for kind in sorted({r["kind"] for r in runs}):
+        rs = sorted((r for r in runs if r["kind"] == kind), key=lambda r: -r["dx"])
+        lab = V.LABEL[kind]
+        dxs = ", ".join(f"{r['dx'] * 1e3:g}" for r in rs)
+        means = ", ".join(f"{r['mean_ratio']:.3f}" for r in rs)
+        spreads = ", ".join(f"{r['spread']:.3f}" for r in rs)
+        out.append(
+            (
+                f"{lab}: the mean growth load within {BAND:.0%} of LEFM at every resolution (dx = {dxs} mm)",
+                all(abs(r["mean_ratio"] - 1) <= BAND for r in rs),
+                f"growth / LEFM {means}",
+            )
+        )
+        out.append(
+            (
+                f"{lab}: the growth load spread over the tip offsets below the onset spread at every resolution",
+                all(r["spread"] < r["onset_spread"] for r in rs),
+                f"growth spread {spreads}; onset " + ", ".join(f"{r['onset_spread']:.3f}" for r in rs),
+            )
+        )
+        if len(rs) > 1:
+            out.append(
+                (
+                    f"{lab}: the growth spread smaller at the finest resolution than at the coarsest",
+                    rs[-1]["spread"] < rs[0]["spread"],
+                    f"{spreads} at dx = {dxs} mm",
+                )
+            )
+            out.append(
+                (
+                    f"{lab}: the mean growth load nearer LEFM at the finest resolution than at the coarsest",
+                    abs(rs[-1]["mean_ratio"] - 1) < abs(rs[0]["mean_ratio"] - 1),
+                    f"{means} at dx = {dxs} mm",
+                )
+            )
+    return out
+
+
+def fit_x(rs: list) -> list:
+    """delta / a of each run (a: the mean notch length of its plates), coarsest first."""
+    rs = sorted(rs, key=lambda r: -r["dx"])
+    return [r["delta"] / float(np.mean([row["a"] for row in r["rows"]])) for r in rs]
+
+
+def extrapolate(rs: list):
+    """(r_inf, c) of the least-squares line mean_ratio = r_inf + c delta / a over the runs of one
+    model (None with fewer than three resolutions)."""
+    if len(rs) < 3:
+        return None
+    rs = sorted(rs, key=lambda r: -r["dx"])
+    c, r_inf = np.polyfit(fit_x(rs), [r["mean_ratio"] for r in rs], 1)
+    return float(r_inf), float(c)
+
+
+def load_runs(js: Path) -> list:
+    """The runs of a lefm_growth.json (a list of runs, or ``{"runs": [...], "judged": [...]}``)."""
+    if not js.is_file():
+        return []
+    d = json.loads(js.read_text())
+    return d["runs"] if isinstance(d, dict) else d
+
+
+def save_runs(runs: list, js: Path) -> None:
+    js.write_text(json.dumps({"runs": runs, "judged": [list(j) for j in judge(runs)]}, indent=1))
 
 
 def write_report(runs: list, out: Path) -> Path:
@@ -115,11 +194,10 @@ def write_report(runs: list, out: Path) -> Path:
     w(
         "* Growth is less sensitive to the tip's place in its cell than onset: per resolution the "
         "growth spread over the offsets is listed beside the onset spread above.\n"
-        "* Growth sits above LEFM at these coarse resolutions (a / delta about 3): the process "
-        "zone of about a horizon is not small against the notch, and the crack needs its tip "
-        "bonds plus the bonds crossing a cell or so ahead to be at w_c before it runs. The onset "
-        "mean can be closer to 1 than the growth mean while being the wrong measure: its "
-        "scatter is a lattice effect, not toughness.\n"
+        "* Growth sits above LEFM at every resolution run, and further above it at the finer ones "
+        "(the fit below): the crack needs its tip bonds plus the bonds crossing a cell or so ahead "
+        "to be at w_c before it runs. The onset mean can be closer to 1 than the growth mean while "
+        "being the wrong measure: its scatter is a lattice effect, not toughness.\n"
         "* Before the run the fully cut tip moves by at most a fraction of a cell (the column "
         "above includes the tip's start beyond a, 1/12 to 1/4 of a cell): the growth is "
         "unstable, as LEFM says under load control.\n"
@@ -132,6 +210,24 @@ def write_report(runs: list, out: Path) -> Path:
             else "\n"
         )
     )
+    for kind in sorted({r["kind"] for r in runs}):
+        fit = extrapolate([r for r in runs if r["kind"] == kind])
+        if fit:
+            r_inf, c = fit
+            w(
+                f"* {V.LABEL[kind]}: a straight-line fit of the mean growth load against delta / a "
+                f"(a / delta = {', '.join(f'{1 / x:.0f}' for x in fit_x([r for r in runs if r['kind'] == kind]))}) "
+                f"gives {r_inf:.3f} {'+' if c >= 0 else '-'} {abs(c):.3f} delta / a: at a fixed m = "
+                f"{V.M} the growth load moves away from LEFM as the notch grows in horizons, towards "
+                f"{r_inf:.3f} sigma_LEFM, the load of an effective toughness {r_inf**2:.2f} G_c. The finite "
+                "horizon lowers the coarse growth load (a process zone of a fraction of a horizon adds to the "
+                "notch), so the coarse runs sit nearer LEFM for the wrong reason; the limit reads as the "
+                "lattice's propagation toughness at this m, above the G_c its bonds' w_c is calibrated to. "
+                "Why is a hypothesis, not shown: the lattice's discreteness (at dx = 2 mm the level at "
+                "which a crack runs breaks 1.3-1.7 times the bonds that cross the line it sweeps, but the "
+                "relax-then-break loading overloads bonds before they break, so that count is no clean "
+                "measure). Whether the limit falls to G_c as m grows is not run here.\n"
+            )
     bad = [r for r in runs if not r["converged"]]
     if bad:
         w(
@@ -142,6 +238,14 @@ def write_report(runs: list, out: Path) -> Path:
             + ", ".join(f"{V.LABEL[r['kind']]} dx {r['dx'] * 1e3:g} mm" for r in bad)
             + ".\n"
         )
+    judged = judge(runs)
+    if judged:
+        w("## The study's claims\n")
+        w("| claim | | measured |")
+        w("|---|---|---|")
+        for c, ok, fig in judged:
+            w(f"| {c} | {'met' if ok else 'not met'} | {fig} |")
+        w("")
     p = out / "lefm_growth.md"
     p.write_text("\n".join(L) + "\n")
     return p
@@ -158,7 +262,7 @@ def main(argv=None) -> int:
     a = p.parse_args(argv)
     out = Path(a.out)
     js = out / "lefm_growth.json"
-    runs = json.loads(js.read_text()) if js.is_file() else []
+    runs = load_runs(js)
     if not a.report_only:
         import cbpd_taichi as cb
 
@@ -174,7 +278,9 @@ def main(argv=None) -> int:
                     flush=True,
                 )
                 runs = [q for q in runs if not (q["kind"] == kind and q["dx"] == dx)] + [r]
-                js.write_text(json.dumps(runs, indent=1))
+                save_runs(runs, js)
+    if a.report_only and runs:
+        save_runs(runs, js)  # the judged claims beside the runs
     print(f"wrote {write_report(runs, out)}")
     return 0
 

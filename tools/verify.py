@@ -1744,8 +1744,8 @@ def write_report(res: dict, out: Path, *, mode: str, wall: float) -> Path:
         w(
             "Specimen-scale figures against resolution, each study with its own tool, report, tables and plot "
             "(`tools/<study>.py`, run separately: minutes to an hour each). Their claims as the committed studies "
-            "measured them; `tests/test_<study>.py` (the kink study: `tests/test_verification.py`) asserts the met "
-            "ones and strictly xfails the others.\n"
+            "measured them; `tests/test_<study>.py` (the kink and LEFM-growth studies: "
+            "`tests/test_verification.py`) asserts the met ones and strictly xfails the others.\n"
         )
         w("| study | claim | | measured |")
         w("|---|---|---|---|")
@@ -1772,6 +1772,7 @@ STUDIES = (
     ("glass branching", "glass_convergence"),
     ("notched beam initiation", "beam_convergence"),
     ("mode II and mixed-mode kink", "kink"),
+    ("LEFM growth load", "lefm_growth"),
 )
 
 
