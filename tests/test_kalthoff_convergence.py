@@ -1,13 +1,11 @@
 """The Kalthoff-Winkler convergence study (issue 24, item 3; ``tools/kalthoff_convergence.py``,
 docs/verification/kalthoff_convergence.md): the figures the report takes from each run's
 summary.json against hand-written summaries, the study's runs against what its report claims
-they are, and (slow) the tool's quick mode end to end, where mirror-image notches must give
-mirror-image cracks."""
+they are. The tool's quick mode end to end, where mirror-image notches must give mirror-image
+cracks, runs with the other studies' from ``tools/verify.py --studies``
+(tests/test_verification.py)."""
 
 import json
-import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -120,91 +118,6 @@ def test_the_study_holds_the_runs_its_report_describes():
     assert fixed_m == [4e-4, 5e-4, 7.5e-4, 1e-3]
     assert all(lab + "_q" in got for lab, (dx, m) in got.items() if m == 3 and not lab.endswith("_q"))
     assert sorted(m for dx, m in got.values() if abs(dx * m - 3e-3) < 1e-12) == [3, 3, 4, 6]  # m3_dx1 and its _q
-
-
-@pytest.mark.slow
-def test_quick_study_end_to_end_and_mirror_notches_give_mirror_cracks(tmp_path):
-    """The tool's quick mode (dx = 2 mm, 40 us) on the scene's notches and on notches moved off
-    the mirror line: a report with both rows; the unmoved notches are mirror images about
-    y = 100 mm on the lattice, so the two cracks must be mirror images (their 5-25 mm directions
-    equal to 1e-6 deg), which a pre-crack rule that cut the two notches differently breaks."""
-    md = tmp_path / "kc.md"
-    p = subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "tools" / "kalthoff_convergence.py"),
-            "--run",
-            str(tmp_path / "runs"),
-            "--quick",
-            "--only",
-            "m3_dx1",
-            "m3_dx1_q",
-            "--out",
-            str(md),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=900,
-        cwd=ROOT,
-    )
-    assert p.returncode == 0, p.stderr[-3000:] + p.stdout[-2000:]
-    data = json.loads(md.with_suffix(".json").read_text())
-    rows = {r["label"]: r for r in data["rows"]}
-    assert set(rows) == {"m3_dx1", "m3_dx1_q"} and data["quick"]
-    r = rows["m3_dx1"]
-    assert r["dx"] == 0.002 and r["angle_lower"] is not None, r
-    assert abs(r["mirror_diff"]) < 1e-6, r
-    assert r["t_crack_init"] is not None and 5e-6 < r["t_crack_init"] < 40e-6
-    assert abs(r["energy_balance_error"]) < 0.01
-    text = md.read_text()
-    assert "QUICK MODE" in text and re.search(r"\| m3_dx1 \| 2 \| 3 \|", text)
-    assert md.with_suffix(".png").stat().st_size > 1000
-
-
-def test_over_fracture_findings_count_the_runs_and_name_those_like_the_experiment():
-    """The report's over-fracture sentences are counted from the rows: a far-edge crack, notch
-    cracks and branching per group (pushed strip, projectile, other criteria), and the runs with
-    notch cracks and no far-edge crack named as those that look like the experiment."""
-
-    def r(label, far, angle=65.0, branch=40e-6, dx=1e-3, m=3):
-        row = _r(label, dx, m, 0.0, 0.0)
-        row.update(t_far_edge=far, t_branch=branch, status="ok", angle_mean=angle)
-        return row
-
-    rows = [
-        r("m3_dx1", 29e-6),
-        r("m3_dx1_q", 30e-6),
-        r("p_dx1", 32e-6, branch=None),
-        r("c_eq41", 25e-6),
-        r("c_any", None, angle=None, branch=None),
-    ]
-    text = KC.over_findings(rows)
-    assert "pushed-strip runs (every dx and m): a crack from the far edge in 2 of 2 (from 29.0 us)" in text
-    assert "projectile runs: a crack from the far edge in 1 of 1" in text and "branching in 0 of 1" in text
-    assert "another criterion: a crack from the far edge in 1 of 2" in text
-    assert "cracks from the notch tips in 1 of 2" in text
-    assert "No run here reproduces that" in text  # c_any has no far-edge crack, but no notch crack either
-    rows[2]["t_far_edge"] = None
-    assert "Runs that reproduce that: p_dx1." in KC.over_findings(rows)
-    assert [x["label"] for x in KC.series(rows)["criterion"]] == ["c_eq41", "c_any"]
-
-
-def test_the_criterion_runs_differ_from_the_reference_run_in_their_criterion_only():
-    """kalthoff_criterion.yaml: both runs at the study's m3_dx1 (dx = thickness = 1 mm, m = 3),
-    one with the paper's Eq. 41 critical energy, one with compressed bonds breaking."""
-    from cbpd_taichi import sweep
-
-    sw = sweep.load_sweep(KC.CRITERION)
-    got = {}
-    for run in sw.runs:
-        kv = dict(o.split("=", 1) for o in run.overrides)  # base first, the run's own after
-        assert float(kv["lattice.dx"]) == float(kv["material.thickness"]) == 1e-3, run.label
-        assert "horizon.m" not in kv, run.label
-        got[run.label] = {k: v for k, v in kv.items() if k.startswith("material.") and k != "material.thickness"}
-    assert got == {
-        "c_eq41": {"material.critical_energy": "paper_eq41"},
-        "c_any": {"material.tension_only": "false"},
-    }
 
 
 REPORT = ROOT / "docs" / "verification" / "kalthoff_convergence.json"

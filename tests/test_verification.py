@@ -34,6 +34,9 @@ from __future__ import annotations
 import functools
 import json
 import math
+import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -309,6 +312,50 @@ def test_each_kink_target_of_the_study(claim, met, figure):
     """Issue 24 item 4's aim (within 5 deg of MTS), per model and load, as the committed study
     measured it: asserted where met, strictly xfailed with the figure where not."""
     assert met, f"{claim}: {figure}"
+
+
+@pytest.mark.slow
+def test_the_studies_run_from_verify_in_quick_mode_and_mirror_notches_give_mirror_cracks(tmp_path):
+    """``tools/verify.py --studies DIR --quick``: each study tool's smoke test in a process of its
+    own (Kalthoff-Winkler at dx = 2 mm, 40 us; glass at dx = 1 mm; the beam at dx = 2 mm; each
+    with its pre-crack as given and moved by dx/4), each report written to DIR with its rows and
+    the committed ones untouched; the studies without a quick mode (kink, LEFM growth) named as
+    skipped. The unmoved Kalthoff notches are mirror images about y = 100 mm on the lattice, so
+    the two cracks must be mirror images (their 5-25 mm directions equal to 1e-6 deg), which a
+    pre-crack rule that cut the two notches differently breaks."""
+    committed = {p.name: p.read_bytes() for p in (ROOT / "docs" / "verification").glob("*_convergence.*")}
+    p = subprocess.run(
+        [sys.executable, str(ROOT / "tools" / "verify.py"), "--studies", str(tmp_path), "--quick"],
+        capture_output=True,
+        text=True,
+        timeout=900,
+        cwd=ROOT,
+    )
+    assert p.returncode == 0, p.stderr[-3000:] + p.stdout[-3000:]
+    for name in ("kink", "lefm_growth"):
+        assert f"{name}: skipped" in p.stdout
+    assert committed == {p.name: p.read_bytes() for p in (ROOT / "docs" / "verification").glob("*_convergence.*")}
+    rows = {}
+    for name, labels in (
+        ("kalthoff_convergence", {"m3_dx1", "m3_dx1_q"}),
+        ("glass_convergence", {"d1_m3", "d1_m3_q"}),
+        ("beam_convergence", {"beam_A", "beam_A_q"}),
+    ):
+        assert f"{name}: ok" in p.stdout
+        data = json.loads((tmp_path / f"{name}.json").read_text())
+        rows[name] = {r["label"]: r for r in data["rows"]}
+        assert set(rows[name]) == labels, name
+        assert all(abs(r["energy_balance_error"]) < 0.01 for r in data["rows"]), name
+        assert (tmp_path / f"{name}.png").stat().st_size > 1000
+    r = rows["kalthoff_convergence"]["m3_dx1"]
+    assert r["dx"] == 0.002 and r["angle_lower"] is not None, r
+    assert abs(r["mirror_diff"]) < 1e-6, r
+    assert r["t_crack_init"] is not None and 5e-6 < r["t_crack_init"] < 40e-6
+    text = (tmp_path / "kalthoff_convergence.md").read_text()
+    assert "QUICK MODE" in text and re.search(r"\| m3_dx1 \| 2 \| 3 \|", text)
+    b = rows["beam_convergence"]["beam_A"]
+    assert b["dx"] == 0.002 and b["t_crack_init"] is not None
+    assert all(r["t_crack_init"] is not None for r in rows["glass_convergence"].values())
 
 
 LG = load_tool("lefm_growth")

@@ -3,6 +3,7 @@ docs/verification/beam_convergence.md (with .json and .png beside it).
 
     python tools/beam_convergence.py --run out/beam_convergence     # run the sweep, then report
     python tools/beam_convergence.py --report out/beam_convergence  # report an existing folder
+    python tools/beam_convergence.py --run DIR --only beam_A --out DIR/bc.md  # smoke test (dx = 2 mm)
 
 The runs are those of ``scenes/sweeps/beam_convergence.yaml``: the paper's beams A, B, C (Sec. 5.1,
 Table 2) at fixed m = 3, dx = 2, 1, 0.5 mm, each also with the notch moved right by dx/4
@@ -54,7 +55,14 @@ def row(label: str, summary: dict, note: str = "") -> dict:
     }
 
 
-def rows_of(folder: Path, file: Path = SWEEP) -> list:
+def _load(file: Path):
+    sys.path.insert(0, str(ROOT))
+    from cbpd_taichi import sweep
+
+    return sweep.load_sweep(file)
+
+
+def rows_of(folder: Path, file: Path = SWEEP, labels=None) -> list:
     """The rows of the runs of the sweep ``file`` found in ``folder`` (sweep-file order)."""
     import yaml
 
@@ -63,6 +71,8 @@ def rows_of(folder: Path, file: Path = SWEEP) -> list:
 
     out = []
     for r in sweep.load_sweep(file).runs:
+        if labels and r.label not in labels:
+            continue
         p = Path(folder) / r.label / "summary.json"
         if not p.is_file():
             continue
@@ -199,12 +209,18 @@ def main(argv=None) -> int:
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--run", metavar="DIR", help="run the sweep into DIR (finished runs kept), then report")
     g.add_argument("--report", metavar="DIR", help="report the runs found in DIR")
+    p.add_argument("--only", nargs="+", default=None, help="these run labels only (e.g. beam_A: a smoke test)")
     p.add_argument("--workers", type=int, default=1)
     p.add_argument("--out", default=str(OUT_MD), help="the report (.md; .json and .png beside it)")
     a = p.parse_args(argv)
+    known = {r.label for r in _load(SWEEP).runs}
+    unknown = sorted(set(a.only or ()) - known)
+    if unknown:
+        print(f"error: --only: no run {unknown} in {SWEEP.name}; its runs: {sorted(known)}", file=sys.stderr)
+        return 2
     folder = Path(a.run or a.report)
-    wall = run_sweep(folder, quick=False, workers=a.workers, file=SWEEP) if a.run else None
-    rows = rows_of(folder)
+    wall = run_sweep(folder, quick=False, only=a.only, workers=a.workers, file=SWEEP) if a.run else None
+    rows = rows_of(folder, labels=a.only)
     if not rows:
         print(f"error: no finished run of {SWEEP.name} in {folder}", file=sys.stderr)
         return 1

@@ -97,6 +97,49 @@ def extrapolate(rs: list):
     return float(r_inf), float(c)
 
 
+def figure(runs: list, path: Path) -> None:
+    """Growth and onset load over the LEFM load against dx, each tip offset and the mean."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    V = _verify()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.axhline(1.0, color="k", lw=0.8, ls="--", label="LEFM")
+    for k, kind in enumerate(sorted({r["kind"] for r in runs})):
+        rs = sorted((r for r in runs if r["kind"] == kind), key=lambda r: -r["dx"])
+        dxs = [r["dx"] * 1e3 for r in rs]
+        for key, mean, mk, name in (
+            ("ratio", "mean_ratio", "o", "growth"),
+            ("onset_ratio", "onset_mean", "s", "onset"),
+        ):
+            for r in rs:
+                ax.plot(
+                    [r["dx"] * 1e3] * len(r["rows"]),
+                    [row[key] for row in r["rows"]],
+                    mk,
+                    color=f"C{k}",
+                    mfc="none",
+                    ms=4,
+                    alpha=0.6,
+                )
+            ax.plot(
+                dxs,
+                [r[mean] for r in rs],
+                mk + ("-" if name == "growth" else ":"),
+                color=f"C{k}",
+                label=f"{V.LABEL[kind]}, {name} (mean; open: each tip offset)",
+            )
+    ax.set_xlabel("dx [mm] (m = 3, notch 18 mm in a 60 mm strip)")
+    ax.set_ylabel("load / LEFM load")
+    ax.invert_xaxis()
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def load_runs(js: Path) -> list:
     """The runs of a lefm_growth.json (a list of runs, or ``{"runs": [...], "judged": [...]}``)."""
     if not js.is_file():
@@ -161,6 +204,8 @@ def write_report(runs: list, out: Path) -> Path:
         "cycles. The growth load is that load: where propagation starts, which LEFM predicts "
         "by K_I(a) = K_Ic.\n"
     )
+    figure(runs, out / "lefm_growth.png")
+    w("![growth and onset load against dx](lefm_growth.png)\n")
     w("## Results\n")
     w("| model | dx (mm) | a / delta | f | onset / LEFM | growth / LEFM | (x_tip - a) / delta before the run |")
     w("|---|---|---|---|---|---|---|")

@@ -3,6 +3,12 @@ against closed forms, written to DIR/report.md with tables and PNG figures.
 
     python tools/verify.py [--out DIR] [--quick] [--only NAME ...] [--report-only] [--arch cpu]
                            [--precision f64]
+    python tools/verify.py --studies DIR [--quick] [--study NAME ...]
+
+``--studies DIR`` runs the convergence studies of section 6 instead (``STUDY_RUNS``), each by its
+own tool with its runs in DIR/<study>: in full the studies behind the committed reports in
+docs/verification (minutes to an hour each), with ``--quick`` a smoke test of each tool that
+has one (two coarse runs; its report written to DIR/<study>.md, the committed one untouched).
 
 1. **separation energy**: a bar pulled apart across one plane dissipates G_c h W (with a
    single-bond diagnostic: the energy a break releases over its criterion energy);
@@ -1743,8 +1749,9 @@ def write_report(res: dict, out: Path, *, mode: str, wall: float) -> Path:
         w("## 6. Convergence studies\n")
         w(
             "Specimen-scale figures against resolution, each study with its own tool, report, tables and plot "
-            "(`tools/<study>.py`, run separately: minutes to an hour each). Their claims as the committed studies "
-            "measured them; `tests/test_<study>.py` (the kink and LEFM-growth studies: "
+            "(`tools/<study>.py`: minutes to an hour each; `python tools/verify.py --studies DIR` runs them all, "
+            "`--quick` the smoke test of each that has one, which the slow tests run). Their claims as the "
+            "committed studies measured them; `tests/test_<study>.py` (the kink and LEFM-growth studies: "
             "`tests/test_verification.py`) asserts the met ones and strictly xfails the others.\n"
         )
         w("| study | claim | | measured |")
@@ -1753,6 +1760,10 @@ def write_report(res: dict, out: Path, *, mode: str, wall: float) -> Path:
             for claim, ok, fig in judged:
                 w(f"| [{name}]({link}) | {claim} | {'met' if ok else 'not met'} | {fig} |")
         w("")
+        for name, link, _ in studies:  # each study's plot (its tables: the linked report)
+            png = Path(link).with_suffix(".png")
+            if (out / png).is_file():
+                w(f"![{name}]({png.as_posix()})\n")
     path = out / "report.md"
     path.write_text("\n".join(L) + "\n")
     meta = {
@@ -1774,6 +1785,45 @@ STUDIES = (
     ("mode II and mixed-mode kink", "kink"),
     ("LEFM growth load", "lefm_growth"),
 )
+
+
+#: how ``--studies`` runs each study of ``STUDIES``: (its tool's arguments for the full study,
+#: for the quick smoke test or None where there is none); "{dir}" is the study's run folder
+STUDY_RUNS = {
+    "kalthoff_convergence": (["--run", "{dir}"], ["--run", "{dir}", "--quick", "--only", "m3_dx1", "m3_dx1_q"]),
+    "glass_convergence": (["--run", "{dir}"], ["--run", "{dir}", "--quick", "--only", "d1_m3", "d1_m3_q"]),
+    "beam_convergence": (["--run", "{dir}"], ["--run", "{dir}", "--only", "beam_A", "beam_A_q"]),
+    "kink": (["--series"], None),
+    "lefm_growth": ([], None),
+}
+
+
+def run_studies(folder: Path, *, quick: bool, only=None, log=print) -> list:
+    """Run the studies (all of ``STUDIES``, or those named ``only``) by their tools, each in a
+    process of its own, into ``folder``/<study>; quick: the smoke test of each that has one,
+    its report written to ``folder``/<study>.md. Returns [(study, return code or None where
+    it was skipped)]; stops at none."""
+    import subprocess
+
+    tools = Path(__file__).resolve().parent
+    out = []
+    for _, name in STUDIES:
+        if only and name not in only:
+            continue
+        full, smoke = STUDY_RUNS[name]
+        args = smoke if quick else full
+        if args is None:
+            log(f"{name}: no quick mode, skipped (run it in full: --studies DIR --study {name})")
+            out.append((name, None))
+            continue
+        args = [x.replace("{dir}", str(Path(folder) / name)) for x in args]
+        if quick:
+            args += ["--out", str(Path(folder) / f"{name}.md")]
+        cmd = [sys.executable, str(tools / f"{name}.py"), *args]
+        log(f"{name}: {' '.join(cmd[1:])}")
+        rc = subprocess.run(cmd, cwd=tools.parent).returncode
+        out.append((name, rc))
+    return out
 
 
 def _studies(out: Path) -> list:
@@ -1833,7 +1883,17 @@ def main(argv=None) -> int:
     )
     p.add_argument("--arch", default="cpu")
     p.add_argument("--precision", default="f64", choices=("f64", "f32"))
+    p.add_argument("--studies", metavar="DIR", help="run the convergence studies (section 6) into DIR instead")
+    p.add_argument("--study", nargs="+", choices=[n for _, n in STUDIES], help="with --studies: these only")
     a = p.parse_args(argv)
+    if a.study and not a.studies:
+        p.error("--study needs --studies DIR")
+    if a.studies:
+        done = run_studies(Path(a.studies), quick=a.quick, only=a.study)
+        failed = [n for n, rc in done if rc not in (0, None)]
+        for n, rc in done:
+            print(f"{n}: {'skipped' if rc is None else ('ok' if rc == 0 else f'failed (exit {rc})')}")
+        return 1 if failed else 0
     if a.report_only:
         res = json.loads((Path(a.out) / "results.json").read_text())
         meta = res.pop("meta")
