@@ -21,6 +21,7 @@ crashed test and starts a new worker for the rest; the stacks are printed in the
 
 import faulthandler
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -133,8 +134,16 @@ def watchdog_seconds() -> float:
 
 def pytest_configure(config):
     if not hasattr(config, "workerinput") and _WATCHDOG_DIR_ENV not in os.environ:
-        # the controller (or a plain session): the workers it starts inherit the folder
-        os.environ[_WATCHDOG_DIR_ENV] = tempfile.mkdtemp(prefix="cbpd_watchdog_")
+        # the controller (or a plain session): the workers it starts inherit the folder, which
+        # it removes at its end (pytest_unconfigure)
+        os.environ[_WATCHDOG_DIR_ENV] = config._cbpd_watchdog_dir = tempfile.mkdtemp(prefix="cbpd_watchdog_")
+
+
+def pytest_unconfigure(config):
+    folder = getattr(config, "_cbpd_watchdog_dir", None)
+    if folder:  # the session that made it, after its summary has printed what was in it
+        shutil.rmtree(folder, ignore_errors=True)
+        os.environ.pop(_WATCHDOG_DIR_ENV, None)
 
 
 @pytest.hookimpl(hookwrapper=True)

@@ -83,13 +83,21 @@ def test_the_tree_is_ruff_formatted_and_lint_clean():
 def test_the_watchdog_ends_a_hung_test_with_its_stack_and_runs_the_rest(tmp_path):
     """conftest's watchdog: a test still running after CBPD_TEST_WATCHDOG_S seconds ends its xdist
     worker with every thread's stack in the summary; the replacement worker fails it instead of
-    running it again (xdist --dist loadfile hands it back) and runs the rest of its file."""
+    running it again (xdist --dist loadfile hands it back) and runs the rest of its file; the
+    session removes its watchdog folder at its end."""
     import subprocess
 
     (tmp_path / "test_hangs.py").write_text(
         "import time\n\ndef test_hang():\n    time.sleep(120)\n\ndef test_after():\n    pass\n"
     )
-    env = {**os.environ, "CBPD_TEST_WATCHDOG_S": "3", "PYTHONPATH": os.pathsep.join([str(HERE), str(ROOT)])}
+    tmp = tmp_path / "tmp"  # the nested session's temporary folders: its watchdog folder goes at its end
+    tmp.mkdir()
+    env = {
+        **os.environ,
+        "CBPD_TEST_WATCHDOG_S": "3",
+        "PYTHONPATH": os.pathsep.join([str(HERE), str(ROOT)]),
+        "TMPDIR": str(tmp),
+    }
     env.pop("CBPD_TEST_WATCHDOG_DIR", None)  # a folder of its own, not this session's
     r = subprocess.run(
         [sys.executable, "-m", "pytest", "-c", os.devnull, "--rootdir", str(tmp_path), "-p", "conftest",
@@ -101,6 +109,7 @@ def test_the_watchdog_ends_a_hung_test_with_its_stack_and_runs_the_rest(tmp_path
     assert "worker 'gw0' crashed while running" in out and "test_hangs.py::test_hang" in out, out
     assert "had not ended after 3 s" in out and 'test_hangs.py", line 4 in test_hang' in out, out
     assert "not run again" in out and "1 passed" in out, out
+    assert not list(tmp.glob("cbpd_watchdog_*")), "the session left its watchdog folder behind"
 
 
 def test_the_watchdog_check_survives_the_other_worker_removing_its_file(tmp_path, monkeypatch):
