@@ -67,12 +67,22 @@ class Solver:
       ``xi`` (n_bonds,) vec2 reference bond vectors [m], ``ilen`` 1/|xi| [1/m],
       ``rev`` (n_bonds,) i32 reverse bond, ``state`` (n_bonds,) u8: 0 broken, 1 intact,
       3 intact and unbreakable
-    * ``u2`` (n,) the second displacement buffer of the fused step [m]
+    * ``u2`` (n,) the second displacement buffer of the fused step [m] (the force kernel
+      reads the neighbours' displacements from one buffer and drifts into the other); ``vh``
+      and ``vh2`` (n,) the half-step velocities v_{n+1/2} [m/s] of the displacement in ``u``
+      and in ``u2``, kept only for a model that breaks bonds in its force kernel
+      (``needs_vhalf``: it books a broken bond's energy from the bond at the step's start,
+      u_n = u - dt v_half, and the kernel overwrites ``v``); else (1,)
     * ``W`` (n,) strain-energy density [J/m^3]; ``work`` (n,) external work [J];
       ``diss`` (n,) energy dissipated by broken bonds [J]; ``bext`` (n,) body-force
-      density of the current step [N/m^3]
+      density of the current step [N/m^3]; ``fc`` (n,) the force terms' density
+      (contact, impactors) of the current step [N/m^3], (1,) without terms
+    * ``damage_f`` (n,) the observables' per-particle output: the damage D [-]
+      (``damage``) or the largest bond energy over w_c [-] (``bond_energy_ratio``),
+      whichever was asked last (the name is kept: checkpoints store it)
 
-    and the parts: ``m`` the model (its parameters ``m.c_n``, ``m.k_t``, ``m.w_c``, ... and
+    and the parts: ``m`` the model instance (``model`` is its registry name; its parameters
+    ``m.c_n``, ``m.k_t``, ``m.w_c``, ... and
     its own fields, e.g. the O(N) model's bond-pair sums ``m.A``, ``m.Sp``), ``loads`` the
     load fields, ``adr`` the ADR state, ``obs`` the observable kernels. The parts read the
     solver's fields as ``self.s.<name>`` (the model, ``Observables``) or ``self.sv.<name>``
