@@ -749,7 +749,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--t-end",
         type=_positive_float,
         default=None,
-        help="simulated end time [s] or with a unit, e.g. '50 us' (overrides time.t_end)",
+        help="simulated end time [s] or with a unit, e.g. '50 us' (overrides time.t_end; an ADR "
+        "scene keeps its fictitious step and runs the steps to it)",
     )
     s.add_argument(
         "--dry-run",

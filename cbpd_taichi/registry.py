@@ -6,11 +6,13 @@ Installed (``pip install .``) the files ship inside the package as
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import yaml
 
 from . import schema
+from .constants import ADR_STEPS
 from .schema import SceneFileError
 
 
@@ -76,6 +78,25 @@ def resolve(name_or_path: str) -> Path:
     return scenes[name_or_path]
 
 
+def _adr_steps_to(path: Path, overrides: list, t_end: float, label) -> int | None:
+    """The ADR steps to ``t_end`` [s] at the scene's fictitious step, for an ADR scene whose
+    overrides do not set ``time.adr_steps`` (None otherwise, and for a time section the
+    validation will refuse)."""
+    if any(o.split("=", 1)[0].strip() == "time.adr_steps" for o in overrides):
+        return None
+    raw = schema.read_raw(path)
+    if overrides:
+        raw = schema.apply_overrides(raw, overrides, path if label is None else label)
+    tm = raw.get("time") if isinstance(raw, dict) else None
+    if not isinstance(tm, dict) or tm.get("solver") != "adr":
+        return None
+    try:
+        step = float(tm["t_end"]) / int(tm.get("adr_steps", ADR_STEPS))
+        return max(1, math.ceil(float(t_end) / step - 1e-9))
+    except (KeyError, TypeError, ValueError, ZeroDivisionError, OverflowError):
+        return None
+
+
 def load(
     name_or_path: str,
     overrides=(),
@@ -88,10 +109,18 @@ def load(
     """``(file, validated scene)`` of a registered scene name or a YAML path, with ``overrides``
     (``key.path=value``), then ``t_end`` [s] (replaces ``time.t_end``), ``frames`` (replaces
     ``output.frames`` and drops ``output.frame_every``) or ``frame_every`` [s] (the reverse)
-    applied: see :func:`cbpd_taichi.schema.load`."""
+    applied: see :func:`cbpd_taichi.schema.load`.
+
+    For an ADR scene (``time.solver: adr``) ``t_end`` keeps the scene's fictitious step
+    (its t_end / ``time.adr_steps``): ``time.adr_steps`` becomes the steps to the new t_end,
+    ceil(t_end / step), unless an override sets it. (Replacing t_end alone would shrink the
+    step, and ADR then converges far more slowly.)"""
     path = resolve(name_or_path)
     overrides = list(overrides)
     if t_end is not None:
+        n_load = _adr_steps_to(path, overrides, t_end, label)
+        if n_load is not None:
+            overrides.append(f"time.adr_steps={n_load}")
         overrides.append(f"time.t_end={t_end}")
     if frames is None and frame_every is None:
         return path, schema.load(path, overrides, label)

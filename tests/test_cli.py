@@ -86,13 +86,13 @@ def test_every_registered_scene_runs_a_few_steps(name, tmp_path):
     # explicit: 2 us, at least 6 steps of every scene (the energy gate judges the run: from an
     # impulsive load, as the cylinder's pressure, velocity Verlet's start-up energy error is
     # 4 % after 2 steps, 0.7 % after 6)
-    # ADR: 5 load steps of the scene's own fictitious step and 5 relaxing (--t-end alone keeps
-    # time.adr_steps and shrinks the step, and the relaxation then ran to its 20-fold step cap:
-    # 20,000 steps, 2-4 min)
+    # ADR: --t-end at 5 of the scene's own fictitious steps gives 5 load steps (registry.load
+    # keeps the step: replacing t_end alone once shrank it, and the relaxation then ran to its
+    # 20-fold step cap, 20,000 steps, 2-4 min), and 5 relaxing
     adr = raw["time"].get("solver") == "adr"
     few = 5 * raw["time"]["t_end"] / raw["time"]["adr_steps"] if adr else 2e-6
     out = tmp_path / "run"
-    more = ["--set", "time.adr_steps=5", "--set", "time.adr_max_steps=10"] if adr else []
+    more = ["--set", "time.adr_max_steps=10"] if adr else []
     r = cli("scene", name, "--t-end", few, *more, "--no-render", "--quiet", "--out", out)
     assert r.returncode == 0, r.stderr
     s = json.loads((out / "summary.json").read_text())

@@ -77,3 +77,21 @@ def test_set_of_a_whole_mapping_from_the_command_line(tmp_path):
     cfg = yaml.safe_load((out / "config.yaml").read_text())
     assert cfg["boundary"][0]["time"] == {"type": "constant"}
     assert json.loads((out / "summary.json").read_text())["status"] == "ok"
+
+
+def test_t_end_of_an_adr_scene_keeps_its_fictitious_step():
+    """``--t-end`` (``registry.load(t_end=...)``) on an ADR scene: the scene's fictitious step
+    (plate_hole: 1000 s / 1000 steps) is kept and time.adr_steps becomes the steps to the new
+    t_end, rounded up; a --set of time.adr_steps wins; an explicit scene's time is untouched."""
+    _, sc = registry.load("plate_hole")
+    assert (sc["time"]["t_end"], sc["time"]["adr_steps"]) == (1000.0, 1000)
+    for t_end, steps in ((5.0, 5), (5.5, 6), (2500.0, 2500)):
+        _, sc = registry.load("plate_hole", t_end=t_end)
+        assert (sc["time"]["t_end"], sc["time"]["adr_steps"]) == (t_end, steps)
+    _, sc = registry.load("plate_hole", ["time.adr_steps=7"], t_end=5.0)
+    assert (sc["time"]["t_end"], sc["time"]["adr_steps"]) == (5.0, 7)
+    # the step of the scene as the --set overrides leave it: 200 s / 1000 steps
+    _, sc = registry.load("plate_hole", ["time.t_end=200.0"], t_end=10.0)
+    assert (sc["time"]["t_end"], sc["time"]["adr_steps"]) == (10.0, 50)
+    _, sc = registry.load("notched_beam", t_end=1e-4)
+    assert sc["time"]["t_end"] == 1e-4 and "adr_steps" not in sc["time"]
