@@ -28,7 +28,7 @@ class ADR:
     """ADR on a :class:`~cbpd_taichi.solver.Solver` (its fields, model and loads)."""
 
     def __init__(self, sv):
-        self.sv = sv  # the solver: its fields (self.sv.u, self.sv.v, ...)
+        self.sv = sv  # the solver: its fields (self.sv.state.u, self.sv.state.v, ...)
         self.model = sv.m
         self.loads = sv.loads
         n, r = sv.n, sv.real
@@ -55,8 +55,8 @@ class ADR:
         lowers the stiffness, see ``Material.stable_dt``)."""
         for i in range(self.n):
             acc = ti.cast(0.0, self.real)
-            for b in range(self.sv.row_ptr[i], self.sv.row_ptr[i + 1]):
-                L = (self.sv.X[self.sv.col[b]] - self.sv.X[i]).norm()
+            for b in range(self.sv.ref.row_ptr[i], self.sv.ref.row_ptr[i + 1]):
+                L = (self.sv.ref.X[self.sv.ref.col[b]] - self.sv.ref.X[i]).norm()
                 w = bonds.weight(self.sv, b)
                 acc += self.model.adr_stiffness(i, b, L, w)
             self.lam[i] = acc
@@ -64,8 +64,8 @@ class ADR:
     @ti.kernel
     def _force(self, t: ti.f64):
         for p in range(self.n):
-            f, _ = self.model.internal(p, False, self.sv.u, 0.0, self.sv.v)
-            self.fcur[p] = f + self.loads.body_force(p, t, self.sv.u)
+            f, _ = self.model.internal(p, False, self.sv.state.u, 0.0, self.sv.state.v)
+            self.fcur[p] = f + self.loads.body_force(p, t, self.sv.state.u)
 
     @ti.kernel
     def _damping(self, dt: ti.f64):
@@ -79,11 +79,11 @@ class ADR:
             num = ti.cast(0.0, ti.f64)
             den = ti.cast(0.0, ti.f64)
             for c in ti.static(range(2)):
-                vi = self.sv.v[i][c]
+                vi = self.sv.state.v[i][c]
                 if free[c] > 0 and vi != 0:
                     k = -(self.fcur[i][c] - self.fold[i][c]) / (self.lam[i] * dt * vi)
-                    num += ti.cast(self.sv.u[i][c] * k * self.sv.u[i][c], ti.f64)
-                den += ti.cast(free[c] * self.sv.u[i][c] * self.sv.u[i][c], ti.f64)
+                    num += ti.cast(self.sv.state.u[i][c] * k * self.sv.state.u[i][c], ti.f64)
+                den += ti.cast(free[c] * self.sv.state.u[i][c] * self.sv.state.u[i][c], ti.f64)
             self.nd[i] = ti.Vector([num, den])
 
     @ti.kernel
@@ -95,7 +95,7 @@ class ADR:
             if first:
                 vi = 0.5 * F / lam
             else:
-                vi = ((2.0 - c * dt) * self.sv.v[i] + 2.0 * F / lam) / (2.0 + c * dt)
+                vi = ((2.0 - c * dt) * self.sv.state.v[i] + 2.0 * F / lam) / (2.0 + c * dt)
             g = self.loads.vgroup[i]
             if g >= 0:
                 m = self.loads.vmask[i]
@@ -103,8 +103,8 @@ class ADR:
                 if not hold:
                     vp = self.loads.vamp[i] * self.loads.factor(g, t_half)
                 vi = (1 - m) * vi + m * vp
-            self.sv.v[i] = vi
-            self.sv.u[i] += dt * vi
+            self.sv.state.v[i] = vi
+            self.sv.state.u[i] += dt * vi
             self.fold[i] = F
 
     @ti.kernel
@@ -130,7 +130,7 @@ class ADR:
         if not self.ready:
             sv.geometry_pass()
             self._lambda()
-            self.sv.v.fill(0)
+            self.sv.state.v.fill(0)
             self.ready = True
             self.first = True
         for _ in range(n):

@@ -147,16 +147,16 @@ def cut(solver, p0, p1) -> dict:
     """Break the bonds across the segment p0-p1 [m] now; book their energy as dissipated."""
     from . import layout
 
-    state = layout.get(solver.state)[: solver.n_bonds].copy()
+    state = layout.get(solver.state.bond)[: solver.n_bonds].copy()
     mask = cut_mask(solver.positions(), solver.spec.family, p0, p1, state)
     if not mask.any():
         return {"bonds": 0, "dissipated": 0.0}
     before = _strain_by_particle(solver)
     state[mask] = 0
-    layout.put(solver.state, state)
+    layout.put(solver.state.bond, state)
     after = _strain_by_particle(solver)
-    diss = solver.diss.to_numpy()
-    solver.diss.from_numpy(diss + (before - after))
+    diss = solver.state.diss.to_numpy()
+    solver.state.diss.from_numpy(diss + (before - after))
     return {"bonds": int(mask.sum()) // 2, "dissipated": float((before - after).sum())}
 
 
@@ -170,16 +170,16 @@ def kick(solver, center, radius, velocity) -> dict:
     """Add ``velocity`` [m/s] to the particles within ``radius`` of ``center``; the kinetic
     energy they gain is booked as external work (on those particles)."""
     sel = kick_mask(solver, center, radius)
-    v = solver.v.to_numpy()
+    v = solver.state.v.to_numpy()
     dv = np.asarray(velocity, float)
     old = v.astype(np.float64)
     new = old.copy()
     new[sel] += dv
     vol = solver.spec.vol
     gain = 0.5 * solver.rho * vol * (np.einsum("ij,ij->i", new, new) - np.einsum("ij,ij->i", old, old))
-    solver.v.from_numpy(new.astype(v.dtype))
-    work = solver.work.to_numpy()
-    solver.work.from_numpy(work + np.where(sel, gain, 0.0))
+    solver.state.v.from_numpy(new.astype(v.dtype))
+    work = solver.state.work.to_numpy()
+    solver.state.work.from_numpy(work + np.where(sel, gain, 0.0))
     return {"particles": int(sel.sum()), "work": float(gain[sel].sum())}
 
 
@@ -261,11 +261,11 @@ def pin(solver, region: dict, kind: str = "fixed", ev_key: str = "event") -> dic
     spec = solver.spec
     if kind == "no_fail":
         fam = spec.family
-        state = layout.get(solver.state)[: solver.n_bonds].copy()
+        state = layout.get(solver.state.bond)[: solver.n_bonds].copy()
         ends = sel[fam.rows()] | sel[fam.col]
         change = ends & (state == 1)
         state[change] = 3
-        layout.put(solver.state, state)
+        layout.put(solver.state.bond, state)
         spec.nofail |= sel
         return {"particles": int(sel.sum()), "bonds": int(change.sum()) // 2}
     g = spec.pin_group

@@ -23,7 +23,7 @@ class Observables:
     @ti.kernel
     def strain_energy(self):
         for p in range(self.n):
-            self.s.W[p] = self.m.strain_density(p)
+            self.s.state.W[p] = self.m.strain_density(p)
 
     @ti.kernel
     def bond_ratio(self):
@@ -33,14 +33,14 @@ class Observables:
         sv, m = self.s, self.m
         for p in range(self.n):
             best = ti.cast(0.0, self.real)
-            for b in range(sv.row_ptr[p], sv.row_ptr[p + 1]):
-                if sv.state[b] == 1:
+            for b in range(sv.ref.row_ptr[p], sv.ref.row_ptr[p + 1]):
+                if sv.state.bond[b] == 1:
                     e_l, s, il = m.bond_energy(p, b)
                     r = e_l / (m.w_c * il)
                     if ti.static(m.tension_only):
                         r = ti.select(s > 0, r, 0.0)
                     best = ti.max(best, r)
-            sv.damage_f[p] = best
+            sv.state.damage_f[p] = best
 
     @ti.kernel
     def damage(self):
@@ -49,24 +49,24 @@ class Observables:
         for i in range(self.n):
             tot = ti.cast(0.0, self.real)
             ok = ti.cast(0.0, self.real)
-            for b in range(sv.row_ptr[i], sv.row_ptr[i + 1]):
+            for b in range(sv.ref.row_ptr[i], sv.ref.row_ptr[i + 1]):
                 tot += bonds.weight(sv, b)
-                ok += bonds.weight(sv, b) * ti.cast(sv.state[b] != 0, self.real)
-            sv.damage_f[i] = 1.0 - ok / tot if tot > 0 else 1.0
+                ok += bonds.weight(sv, b) * ti.cast(sv.state.bond[b] != 0, self.real)
+            sv.state.damage_f[i] = 1.0 - ok / tot if tot > 0 else 1.0
 
     @ti.kernel
     def energies(self) -> ti.types.vector(5, ti.f64):
         sv = self.s
         out = ti.Vector([0.0, 0.0, 0.0, 0.0, 0.0], ti.f64)
         for i in range(self.n):
-            vi = ti.cast(sv.v[i], ti.f64)
-            out[0] += 0.5 * sv.rho * sv.vol[i] * vi.norm_sqr()
-            out[1] += ti.cast(sv.vol[i] * sv.W[i], ti.f64)
-            out[2] += sv.work[i]
-            out[3] += sv.diss[i]
+            vi = ti.cast(sv.state.v[i], ti.f64)
+            out[0] += 0.5 * sv.rho * sv.ref.vol[i] * vi.norm_sqr()
+            out[1] += ti.cast(sv.ref.vol[i] * sv.state.W[i], ti.f64)
+            out[2] += sv.state.work[i]
+            out[3] += sv.state.diss[i]
         for i in range(self.n):  # broken directed bonds, one reduction per particle
             nb = 0
-            for b in range(sv.row_ptr[i], sv.row_ptr[i + 1]):
-                nb += ti.cast(sv.state[b] == 0, ti.i32)
+            for b in range(sv.ref.row_ptr[i], sv.ref.row_ptr[i + 1]):
+                nb += ti.cast(sv.state.bond[b] == 0, ti.i32)
             out[4] += ti.cast(nb, ti.f64)
         return out

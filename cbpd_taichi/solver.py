@@ -55,39 +55,140 @@ def backend_problem(model: str) -> str | None:
 
 
 @ti.data_oriented
+class Reference:
+    """The specimen's fixed data on the device: the reference configuration and its bonds,
+    uploaded once from a :class:`~cbpd_taichi.specimen.Specimen` and never written by a step
+    (what Newton calls the ``Model``). The kernels read it as ``solver.ref.<name>``.
+
+    * ``X`` (n,) vec2 reference positions [m]; ``vol`` (n,) volumes [m^3]; ``rho`` the density
+      [kg/m^3] (a Python float, compiled into the kernels)
+    * the families in CSR form: ``row_ptr`` (n+1,) i32, particle i's bonds are
+      ``row_ptr[i] .. row_ptr[i+1] - 1``; ``col`` (n_bonds,) i32 the neighbour j of each bond;
+      ``rev`` (n_bonds,) i32 the reverse bond (j's bond to i)
+    * ``wgt`` (n_bonds,) f32 the bond weight w_ij = beta_ij V_j [m^3] (beta the partial-area
+      factor; f32: the step is memory bound, and the same values serve energy, forces and the
+      calibration checks)
+    * ``xi`` (n_bonds,) vec2 the reference bond vectors xi = X_j - X_i [m] (a contiguous load
+      instead of a gather of X_j in the bond loops); ``ilen`` (n_bonds,) 1 / |xi| [1/m]
+
+    Scalar fields are padded to a multiple of 8 bytes (``cbpd_taichi.layout``: Taichi 1.7 on
+    SPIR-V overlaps fields otherwise); their NumPy views (``layout.get``) stay at n (n_bonds)
+    elements.
+    """
+
+    def __init__(self, spec: Specimen, real):
+        n, nb = spec.n, spec.family.n_bonds
+        self.n, self.n_bonds, self.real = n, nb, real
+        self.rho = float(spec.material.rho)
+        nbb = max(nb, 1)
+        self.X = ti.Vector.field(2, real, n)
+        self.vol = layout.scalar(real, n)
+        self.row_ptr = layout.scalar(ti.i32, n + 1)
+        self.col = layout.scalar(ti.i32, nbb)
+        self.wgt = layout.scalar(ti.f32, nbb)
+        self.xi = ti.Vector.field(2, real, nbb)
+        self.ilen = layout.scalar(real, nbb)
+        self.rev = layout.scalar(ti.i32, nbb)
+
+    def upload(self, spec: Specimen):
+        """The specimen's arrays into the fields (in the solver's precision)."""
+        f = spec.family
+        rt = np.float64 if self.real == ti.f64 else np.float32
+        self.X.from_numpy(spec.x.astype(rt))
+        layout.put(self.vol, spec.vol.astype(rt))
+        layout.put(self.row_ptr, f.row_ptr.astype(np.int32))
+        if self.n_bonds:
+            layout.put(self.col, f.col.astype(np.int32))
+            layout.put(self.wgt, (f.beta * spec.vol[f.col]).astype(np.float32))
+            xi = spec.x[f.col] - spec.x[f.rows()]
+            self.xi.from_numpy(xi.astype(rt))
+            layout.put(self.ilen, (1.0 / np.sqrt(np.einsum("ij,ij->i", xi, xi))).astype(rt))
+            layout.put(self.rev, f.rev.astype(np.int32))
+
+
+@ti.data_oriented
+class State:
+    """What a step changes (what Newton calls the ``State``): the solver's time-varying
+    fields, read and written by the kernels as ``solver.state.<name>``. A checkpoint holds
+    them (``Solver.get_state``) with the model's and the ADR's own.
+
+    * ``u`` (n,) vec2 displacements [m]; ``v`` velocities [m/s]; ``acc`` accelerations [m/s^2]
+    * ``bond`` (n_bonds,) u8 the bond status: 0 broken, 1 intact, 3 intact and unbreakable (an
+      end in a no-fail zone), 2 broken during the current kernel (its energy not yet booked)
+    * ``W`` (n,) strain-energy density [J/m^3]; ``work`` (n,) f64 external work [J];
+      ``diss`` (n,) f64 energy dissipated by broken bonds [J]; ``bext`` (n,) vec2 the
+      body-force density of the current step [N/m^3]
+    * ``damage_f`` (n,) the observables' per-particle output: the damage D [-] (``damage``) or
+      the largest bond energy over w_c [-] (``bond_energy_ratio``), whichever was asked last
+      (the name is kept: checkpoints store it)
+    * ``u2`` (n,) the second displacement buffer of the fused step [m] (the force kernel reads
+      the neighbours' displacements from one buffer and drifts into the other); (1,) for a
+      model that is not fused
+    * ``vh`` and ``vh2`` (n,) the half-step velocities v_{n+1/2} [m/s] of the displacement in
+      ``u`` and in ``u2``, for a model that breaks bonds in its force kernel
+      (``needs_vhalf``: it books a broken bond's energy from the bond at the step's start,
+      u_n = u - dt v_half, and the kernel overwrites ``v``); else (1,)
+    * ``fc`` (n,) vec2 the force terms' density (contact, impactors) of the current step
+      [N/m^3], (1,) without terms (allocated by the solver once its terms are known)
+    """
+
+    def __init__(self, n: int, n_bonds: int, real, *, fused: bool, needs_vhalf: bool):
+        nbb = max(n_bonds, 1)
+        self.u = ti.Vector.field(2, real, n)
+        self.v = ti.Vector.field(2, real, n)
+        self.acc = ti.Vector.field(2, real, n)
+        self.bond = layout.scalar(ti.u8, nbb)
+        self.W = layout.scalar(real, n)
+        self.work = ti.field(ti.f64, n)
+        self.diss = ti.field(ti.f64, n)
+        self.damage_f = layout.scalar(real, n)
+        self.bext = ti.Vector.field(2, real, n)
+        self.u2 = ti.Vector.field(2, real, n if fused else 1)
+        nv = n if needs_vhalf else 1
+        self.vh = ti.Vector.field(2, real, nv)
+        self.vh2 = ti.Vector.field(2, real, nv)
+        self.fc = None
+
+
+#: the fields of ``Reference`` and ``State`` that ``Solver`` also gives as attributes of its own
+#: (``solver.u`` is ``solver.state.u``), for scripts and tests; kernels name the object
+REF_FIELDS = ("X", "vol", "row_ptr", "col", "wgt", "xi", "ilen", "rev")
+STATE_FIELDS = ("u", "v", "acc", "W", "work", "diss", "damage_f", "bext", "u2", "vh", "vh2", "fc")
+
+
+def _alias(part: str, name: str) -> property:
+    """A read-only attribute of the solver that is ``solver.<part>.<name>``."""
+    return property(lambda self: getattr(getattr(self, part), name), doc=f"``{part}.{name}``")
+
+
+@ti.data_oriented
 class Solver:
     """Explicit velocity-Verlet solver for conjugated-bond peridynamics.
 
-    Fields (shape, units):
+    Its data, in two objects: ``ref`` the specimen's fixed data (:class:`Reference`: positions,
+    volumes, the families and their bond vectors and weights) and ``state`` what a step changes
+    (:class:`State`: displacements, velocities, accelerations, the bond status, the energy
+    accounting, the step's buffers). The kernels name the object they read
+    (``self.ref.xi[b]``, ``self.state.u[j]``); the solver also gives each field as an attribute
+    of its own for scripts (``solver.u`` is ``solver.state.u``, ``solver.X`` is ``solver.ref.X``;
+    the bond status is ``solver.state.bond``). ``n``, ``n_bonds``, ``rho`` [kg/m^3] and ``real``
+    (the precision) are plain attributes.
 
-    * ``X`` (n,) vec2 reference positions [m]; ``u`` displacements [m];
-      ``v`` velocities [m/s]; ``acc`` accelerations [m/s^2]
-    * ``vol`` (n,) volumes [m^3]; ``rho`` density [kg/m^3] (scalar)
-    * ``row_ptr`` (n+1,) i32, ``col`` (n_bonds,) i32, ``wgt`` (n_bonds,) f32 w_ij = beta V_j [m^3],
-      ``xi`` (n_bonds,) vec2 reference bond vectors [m], ``ilen`` 1/|xi| [1/m],
-      ``rev`` (n_bonds,) i32 reverse bond, ``state`` (n_bonds,) u8: 0 broken, 1 intact,
-      3 intact and unbreakable
-    * ``u2`` (n,) the second displacement buffer of the fused step [m] (the force kernel
-      reads the neighbours' displacements from one buffer and drifts into the other); ``vh``
-      and ``vh2`` (n,) the half-step velocities v_{n+1/2} [m/s] of the displacement in ``u``
-      and in ``u2``, kept only for a model that breaks bonds in its force kernel
-      (``needs_vhalf``: it books a broken bond's energy from the bond at the step's start,
-      u_n = u - dt v_half, and the kernel overwrites ``v``); else (1,)
-    * ``W`` (n,) strain-energy density [J/m^3]; ``work`` (n,) external work [J];
-      ``diss`` (n,) energy dissipated by broken bonds [J]; ``bext`` (n,) body-force
-      density of the current step [N/m^3]; ``fc`` (n,) the force terms' density
-      (contact, impactors) of the current step [N/m^3], (1,) without terms
-    * ``damage_f`` (n,) the observables' per-particle output: the damage D [-]
-      (``damage``) or the largest bond energy over w_c [-] (``bond_energy_ratio``),
-      whichever was asked last (the name is kept: checkpoints store it)
-
-    and the parts: ``m`` the model instance (``model`` is its registry name; its parameters
-    ``m.c_n``, ``m.k_t``, ``m.w_c``, ... and
-    its own fields, e.g. the O(N) model's bond-pair sums ``m.A``, ``m.Sp``), ``loads`` the
-    load fields, ``adr`` the ADR state, ``obs`` the observable kernels. The parts read the
-    solver's fields as ``self.s.<name>`` (the model, ``Observables``) or ``self.sv.<name>``
-    (``ADR``).
+    And the parts: ``m`` the model instance (``model`` is its registry name; its parameters
+    ``m.c_n``, ``m.k_t``, ``m.w_c``, ... and its own fields, e.g. the O(N) model's bond-pair
+    sums ``m.A``, ``m.Sp``), ``loads`` the load fields, ``adr`` the ADR state, ``obs`` the
+    observable kernels, ``terms`` the force terms (contact, impactors). The parts read the
+    solver's data as ``self.s.ref.<name>`` and ``self.s.state.<name>`` (the model,
+    ``Observables``) or ``self.sv.ref.<name>`` and ``self.sv.state.<name>`` (``ADR``, the force
+    terms).
     """
+
+    # every field of ``ref`` and ``state`` as an attribute of the solver (REF_FIELDS,
+    # STATE_FIELDS), for scripts and tests; the kernels name the object
+    X, vol, row_ptr, col = (_alias("ref", k) for k in ("X", "vol", "row_ptr", "col"))
+    wgt, xi, ilen, rev = (_alias("ref", k) for k in ("wgt", "xi", "ilen", "rev"))
+    u, v, acc, W, work, diss = (_alias("state", k) for k in ("u", "v", "acc", "W", "work", "diss"))
+    damage_f, bext, u2, vh, vh2, fc = (_alias("state", k) for k in ("damage_f", "bext", "u2", "vh", "vh2", "fc"))
 
     def __init__(self, spec: Specimen, dt: float, *, model: str | None = None):
         self.spec = spec
@@ -107,51 +208,21 @@ class Solver:
         self.n, self.n_bonds = n, nb
         self.rho = float(mat.rho)
         r = self.real
-        self.X = ti.Vector.field(2, r, n)
-        self.u = ti.Vector.field(2, r, n)
-        self.v = ti.Vector.field(2, r, n)
-        self.acc = ti.Vector.field(2, r, n)
-        # scalar fields: a multiple of 8 bytes each (``cbpd_taichi.layout``: Taichi 1.7 on SPIR-V
-        # overlaps fields otherwise); their NumPy views stay at n (n_bonds) elements
-        nbb = max(nb, 1)
-        self.vol = layout.scalar(r, n)
-        self.row_ptr = layout.scalar(ti.i32, n + 1)
-        self.col = layout.scalar(ti.i32, nbb)
-        # neighbour volumes in f32 (the step is memory bound; the same values serve
-        # energy, forces and calibration checks, so they stay consistent)
-        self.wgt = layout.scalar(ti.f32, nbb)
-        # reference bond vectors xi = X_j - X_i [m] (a contiguous load instead of a
-        # gather of X_j in the bond loops) and their inverse lengths 1 / |xi| [1/m]
-        self.xi = ti.Vector.field(2, r, max(nb, 1))
-        self.ilen = layout.scalar(r, nbb)
-        self.rev = layout.scalar(ti.i32, nbb)
-        # bond state: 0 broken, 1 intact, 3 intact and unbreakable (an end in a no-fail
-        # zone), 2 broken during the current kernel (its energy not yet booked)
-        self.state = layout.scalar(ti.u8, nbb)
-        self.W = layout.scalar(r, n)
-        self.work = ti.field(ti.f64, n)
-        self.diss = ti.field(ti.f64, n)
-        self.damage_f = layout.scalar(r, n)
-        self.bext = ti.Vector.field(2, r, n)
+        # the specimen's fixed data and the changing state, each an object of its own (the
+        # kernels read ``self.ref.<name>`` and ``self.state.<name>``)
+        self.ref = Reference(spec, r)
+        self.state = State(n, nb, r, fused=model_cls.fused, needs_vhalf=model_cls.needs_vhalf)
         # the parts: the model (its parameters and its own fields, e.g. the O(N) model's sums
         # ``m.A``, ``m.Sp`` and ``m.fs``)
         self.m = model_cls(self)
-        # the other displacement buffer [m]: the force kernel of a step reads the
-        # neighbours' displacements from one buffer and drifts them into the other
-        self.u2 = ti.Vector.field(2, r, n if self.m.fused else 1)
-        # half-step velocities v_{n+1/2} [m/s] of the displacement in u (vh) and in u2 (vh2),
-        # for a model that breaks bonds in the force kernel (which overwrites v)
-        nv = n if self.m.needs_vhalf else 1
-        self.vh = ti.Vector.field(2, r, nv)
-        self.vh2 = ti.Vector.field(2, r, nv)
-        self.loads = Loads(spec, self.X, r, self.spirv)
+        self.loads = Loads(spec, self.ref.X, r, self.spirv)
         self.adr = ADR(self)
         self.obs = Observables(self)
         # the force terms beside the bond model (``cbpd_taichi.forces``: contact, impactors),
         # their force density fc [N/m^3] of the current step; none: no fc, kernels without it
         self.terms = forces.build_terms(self, spec)
         self.has_terms = bool(self.terms)
-        self.fc = ti.Vector.field(2, r, n if self.has_terms else 1)
+        self.state.fc = ti.Vector.field(2, r, n if self.has_terms else 1)
         self._sums_current = False  # the model's sums are of the current displacement
         # a hook around each kernel launch of ``step`` (None: the kernels are called directly):
         # see ``launch``; benchmarks/roofline.py times each kernel of a step with it
@@ -160,20 +231,10 @@ class Solver:
 
     # ------------------------------------------------------------------ setup
     def _upload(self):
-        s, f = self.spec, self.spec.family
-        rt = np.float64 if self.real == ti.f64 else np.float32
-        self.X.from_numpy(s.x.astype(rt))
-        layout.put(self.vol, s.vol.astype(rt))
-        layout.put(self.row_ptr, f.row_ptr.astype(np.int32))
+        self.ref.upload(self.spec)
         if self.n_bonds:
-            layout.put(self.col, f.col.astype(np.int32))
-            layout.put(self.wgt, (f.beta * s.vol[f.col]).astype(np.float32))
-            xi = s.x[f.col] - s.x[f.rows()]
-            self.xi.from_numpy(xi.astype(rt))
-            layout.put(self.ilen, (1.0 / np.sqrt(np.einsum("ij,ij->i", xi, xi))).astype(rt))
-            layout.put(self.rev, f.rev.astype(np.int32))
-            layout.put(self.state, self._initial_state())
-        self.loads.upload(s)
+            layout.put(self.state.bond, self._initial_state())
+        self.loads.upload(self.spec)
         self.reset_state()
 
     def _initial_state(self) -> np.ndarray:
@@ -191,20 +252,20 @@ class Solver:
             for k, a in self._loads0.items():
                 getattr(self.spec, k)[...] = a
             self.loads.upload(self.spec)
-        for fld in (self.u, self.v, self.acc, self.bext):
+        for fld in (self.state.u, self.state.v, self.state.acc, self.state.bext):
             fld.fill(0)
-        for fld in (self.work, self.diss, self.W):
+        for fld in (self.state.work, self.state.diss, self.state.W):
             fld.fill(0)
         self.m.reset()
         v0 = np.asarray(self.spec.v0, np.float64)
         if v0.any():
             rt = np.float64 if self.real == ti.f64 else np.float32
-            self.v.from_numpy(v0.astype(rt))
+            self.state.v.from_numpy(v0.astype(rt))
             vol = np.asarray(self.spec.vol, np.float64)
-            self.work.from_numpy(0.5 * self.rho * vol * (v0 * v0).sum(axis=1))
+            self.state.work.from_numpy(0.5 * self.rho * vol * (v0 * v0).sum(axis=1))
 
         if self.n_bonds:
-            layout.put(self.state, self._initial_state())
+            layout.put(self.state.bond, self._initial_state())
         self.t = 0.0
         self.n_steps = 0
         for term in self.terms:
@@ -213,7 +274,7 @@ class Solver:
 
     def _initial_forces(self):
         self.geometry_pass(fail=False)
-        self._apply_terms(self.u, book=False)
+        self._apply_terms(self.state.u, book=False)
         self._forces_only()
 
     def _apply_terms(self, src, book: bool = True):
@@ -243,7 +304,7 @@ class Solver:
         the reference rotation psi moves to the mean bond rotation (docs/theory.md, "The exact
         O(N) form of the bond-pair term", finite rotations)."""
         for i in range(self.n):
-            self._kd(i, self.v[i], self.acc[i], dt, t_half, self.u, self.u, self.vh)
+            self._kd(i, self.state.v[i], self.state.acc[i], dt, t_half, self.state.u, self.state.u, self.state.vh)
 
     @ti.func
     def _kd(self, i, v0, a0, dt, t_half, src: ti.template(), dst: ti.template(), vdst: ti.template()):
@@ -261,9 +322,11 @@ class Solver:
             # forces on them: 1/2 m (v_half^2 - v_n^2) - m dt/2 a_n . v_half (also for a
             # velocity that jumps, as an impact at t = 0; the impulse times v_half would
             # book 1/2 m |v_half - v_n|^2 more per half step)
-            self.work[i] += self.rho * self.vol[i] * (m * (0.5 * (vnew * vnew - v0 * v0) - 0.5 * dt * a0 * vnew)).sum()
+            self.state.work[i] += (
+                self.rho * self.ref.vol[i] * (m * (0.5 * (vnew * vnew - v0 * v0) - 0.5 * dt * a0 * vnew)).sum()
+            )
             vi = vnew
-        self.v[i] = vi
+        self.state.v[i] = vi
         if ti.static(self.m.needs_vhalf):
             vdst[i] = vi
         dst[i] = src[i] + dt * vi
@@ -273,13 +336,13 @@ class Solver:
     def _forces_only(self):
         """Accelerations of the current state, no failure (initial state, tests)."""
         for p in range(self.n):
-            f, _ = self.m.internal(p, False, self.u, 0.0, self.vh)
+            f, _ = self.m.internal(p, False, self.state.u, 0.0, self.state.vh)
             self.m.after_force(p)
-            self.bext[p] = self.loads.body_force(p, 0.0, self.u)
-            ftot = f + self.bext[p]
+            self.state.bext[p] = self.loads.body_force(p, 0.0, self.state.u)
+            ftot = f + self.state.bext[p]
             if ti.static(self.has_terms):
-                ftot = ftot + self.fc[p]
-            self.acc[p] = ftot / self.rho
+                ftot = ftot + self.state.fc[p]
+            self.state.acc[p] = ftot / self.rho
 
     @ti.kernel
     def _forces_kick(
@@ -302,19 +365,19 @@ class Solver:
             f = ti.Vector([0.0, 0.0], self.real)
             e_diss = ti.cast(0.0, self.real)
             f, e_diss = self.m.internal(p, fail, src, dt, vsrc)
-            self.diss[p] += self.vol[p] * e_diss
+            self.state.diss[p] += self.ref.vol[p] * e_diss
             self.m.after_force(p)
             b_new = self.loads.body_force(p, t_new, src)
-            vh = self.v[p]
+            vh = self.state.v[p]
             # trapezoidal work of the external body force over the drift dt * v_half
-            self.work[p] += 0.5 * dt * self.vol[p] * (self.bext[p] + b_new).dot(vh)
-            self.bext[p] = b_new
+            self.state.work[p] += 0.5 * dt * self.ref.vol[p] * (self.state.bext[p] + b_new).dot(vh)
+            self.state.bext[p] = b_new
             ftot = f + b_new
             if ti.static(self.has_terms):
                 # the force terms (contact, impactors) of src, computed before this kernel
-                ftot = ftot + self.fc[p]
+                ftot = ftot + self.state.fc[p]
             a = ftot / self.rho
-            self.acc[p] = a
+            self.state.acc[p] = a
             vi = vh + 0.5 * dt * a
             g = self.loads.vgroup[p]
             if g >= 0:
@@ -323,9 +386,11 @@ class Solver:
                 vnew = (1 - m) * vi + vset
                 # the second half step's constraint work (see ``_kd``):
                 # 1/2 m (v_{n+1}^2 - v_half^2) - m dt/2 a_{n+1} . v_half
-                self.work[p] += self.rho * self.vol[p] * (m * (0.5 * (vnew * vnew - vh * vh) - 0.5 * dt * a * vh)).sum()
+                self.state.work[p] += (
+                    self.rho * self.ref.vol[p] * (m * (0.5 * (vnew * vnew - vh * vh) - 0.5 * dt * a * vh)).sum()
+                )
                 vi = vnew
-            self.v[p] = vi
+            self.state.v[p] = vi
             if ti.static(self.m.fused):
                 if drift:
                     self._kd(p, vi, a, dt, t_next, src, dst, vdst)
@@ -334,7 +399,7 @@ class Solver:
     def geometry_pass(self, fail: bool = False):
         """The model's first pass on the current state (CBPD: bond rotations and sums)."""
         self._sums_current = True
-        self.m.first_pass(fail, self.dt, self.u)
+        self.m.first_pass(fail, self.dt, self.state.u)
 
     @ti.kernel
     def _copy(self, src: ti.template(), dst: ti.template()):
@@ -356,9 +421,9 @@ class Solver:
                 for term in terms:
                     term.begin(dt, self.t)
                 self.launch("_kick_drift", self._kick_drift, dt, self.t + 0.5 * dt)
-                self.m.first_pass(bool(fail), dt, self.u)
-                self._apply_terms(self.u)
-                args = (dt, self.t + dt, bool(fail), 0, 0.0, self.u, self.u, self.vh, self.vh)
+                self.m.first_pass(bool(fail), dt, self.state.u)
+                self._apply_terms(self.state.u)
+                args = (dt, self.t + dt, bool(fail), 0, 0.0, self.state.u, self.state.u, self.state.vh, self.state.vh)
                 self.launch("_forces_kick", self._forces_kick, *args)
                 for term in terms:
                     term.end(dt, self.t + dt, False)
@@ -371,8 +436,8 @@ class Solver:
         for term in terms:
             term.begin(dt, self.t)
         self.launch("_kick_drift", self._kick_drift, dt, self.t + 0.5 * dt)
-        cur, nxt = self.u, self.u2
-        vcur, vnxt = self.vh, self.vh2
+        cur, nxt = self.state.u, self.state.u2
+        vcur, vnxt = self.state.vh, self.state.vh2
         for k in range(n):
             self.m.first_pass(bool(fail), dt, cur)
             more = k < n - 1
@@ -389,8 +454,8 @@ class Solver:
             if more:
                 cur, nxt = nxt, cur
                 vcur, vnxt = vnxt, vcur
-        if cur is not self.u:
-            self.launch("_copy", self._copy, cur, self.u)
+        if cur is not self.state.u:
+            self.launch("_copy", self._copy, cur, self.state.u)
         self._sums_current = True
 
     def adr_step(self, n: int = 1):
@@ -404,10 +469,10 @@ class Solver:
     def compute_forces(self) -> np.ndarray:
         """Force densities [N/m^3] of the current displacement (no failure), (n, 2)."""
         self.geometry_pass(fail=False)
-        self._apply_terms(self.u, book=False)
+        self._apply_terms(self.state.u, book=False)
         self._forces_only()
-        f = self.acc.to_numpy().astype(np.float64) * self.rho - self.bext.to_numpy()
-        return f - self.fc.to_numpy() if self.has_terms else f
+        f = self.state.acc.to_numpy().astype(np.float64) * self.rho - self.state.bext.to_numpy()
+        return f - self.state.fc.to_numpy() if self.has_terms else f
 
     def _current_strain_energy(self):
         if not self._sums_current:
@@ -454,36 +519,36 @@ class Solver:
         """Per particle, the largest w_bond / w_c of its intact bonds (1 = about to break)."""
         self.geometry_pass()
         self.obs.bond_ratio()
-        return layout.get(self.damage_f)
+        return layout.get(self.state.damage_f)
 
     def damage(self) -> np.ndarray:
         """Damage D in [0, 1] per particle (paper Eq. 43), (n,)."""
         self.obs.damage()
-        return layout.get(self.damage_f)
+        return layout.get(self.state.damage_f)
 
     def positions(self) -> np.ndarray:
-        return self.spec.x + self.u.to_numpy()
+        return self.spec.x + self.state.u.to_numpy()
 
     def displacements(self) -> np.ndarray:
-        return self.u.to_numpy()
+        return self.state.u.to_numpy()
 
     def velocities(self) -> np.ndarray:
-        return self.v.to_numpy()
+        return self.state.v.to_numpy()
 
     def strain_energy_density(self) -> np.ndarray:
         """Strain-energy density of the current displacement [J/m^3], (n,)."""
         self._current_strain_energy()
-        return layout.get(self.W)
+        return layout.get(self.state.W)
 
     def bond_state(self) -> np.ndarray:
-        return self.state.to_numpy()[: self.n_bonds].astype(bool)
+        return self.state.bond.to_numpy()[: self.n_bonds].astype(bool)
 
     def set_displacement(self, u: np.ndarray):
         self._sums_current = False
-        self.u.from_numpy(np.ascontiguousarray(u, dtype=self.u.to_numpy().dtype))
+        self.state.u.from_numpy(np.ascontiguousarray(u, dtype=self.state.u.to_numpy().dtype))
 
     def set_velocity(self, v: np.ndarray):
-        self.v.from_numpy(np.ascontiguousarray(v, dtype=self.v.to_numpy().dtype))
+        self.state.v.from_numpy(np.ascontiguousarray(v, dtype=self.state.v.to_numpy().dtype))
 
     # ------------------------------------------------------------------ checkpoints
     # the solver's mutable fields, then the ADR state's (their names in a checkpoint)
@@ -492,8 +557,9 @@ class Solver:
     _ADR_FIELDS = ("lam", "fcur", "fold")
 
     def _state_fields(self) -> dict:
-        """Checkpoint name -> field, for everything a step reads besides the reference data."""
-        d = {k: getattr(self, k) for k in self._STATE_FIELDS}
+        """Checkpoint name -> field, for everything a step reads besides the reference data
+        (the bond status ``state.bond`` under its old name "state")."""
+        d = {k: getattr(self.state, "bond" if k == "state" else k) for k in self._STATE_FIELDS}
         d.update({k: getattr(self.adr, k) for k in self._ADR_FIELDS})
         d.update({k: getattr(self.m, k) for k in self.m.state_fields})
         return d

@@ -55,22 +55,22 @@ class InverseLengthBondBased(bonds.BondModel):
     def internal(self, p, fail: ti.template(), src: ti.template(), dt, vh: ti.template()):
         f = ti.Vector([0.0, 0.0], self.real)
         up = src[p]
-        for b in range(self.s.row_ptr[p], self.s.row_ptr[p + 1]):
+        for b in range(self.s.ref.row_ptr[p], self.s.ref.row_ptr[p + 1]):
             j, xi, eta, y = bonds.bond(self.s, b, src, up)  # neighbour, bond vector, its change, xi + eta
-            il = self.s.ilen[b]
+            il = self.s.ref.ilen[b]
             s, sl = bonds.stretch(xi, eta, y, il)  # stretch s and s / |y|
-            f += ti.select(self.s.state[b] != 0, self._c(il) * bonds.weight(self.s, b) * sl, 0.0) * y
+            f += ti.select(self.s.state.bond[b] != 0, self._c(il) * bonds.weight(self.s, b) * sl, 0.0) * y
         return f, ti.cast(0.0, self.real)  # no bond breaks: nothing dissipated
 
     @ti.func
     def strain_density(self, p):
         e = ti.cast(0.0, self.real)
-        up = self.s.u[p]
-        for b in range(self.s.row_ptr[p], self.s.row_ptr[p + 1]):
-            j, xi, eta, y = bonds.bond(self.s, b, self.s.u, up)
-            il = self.s.ilen[b]
+        up = self.s.state.u[p]
+        for b in range(self.s.ref.row_ptr[p], self.s.ref.row_ptr[p + 1]):
+            j, xi, eta, y = bonds.bond(self.s, b, self.s.state.u, up)
+            il = self.s.ref.ilen[b]
             s, _ = bonds.stretch(xi, eta, y, il)
-            e += ti.select(self.s.state[b] != 0, 0.25 * self._c(il) * s * s * bonds.weight(self.s, b) / il, 0.0)
+            e += ti.select(self.s.state.bond[b] != 0, 0.25 * self._c(il) * s * s * bonds.weight(self.s, b) / il, 0.0)
         return e
 
 

@@ -57,7 +57,7 @@ def run_case(model: str, material: dict) -> dict:
     return {
         "u": _sha(s.displacements()),
         "v": _sha(s.velocities()),
-        "state": _sha(s.state.to_numpy()[: s.n_bonds]),
+        "state": _sha(s.state.bond.to_numpy()[: s.n_bonds]),
         "diss": _sha(s.diss.to_numpy()),
         "work": _sha(s.work.to_numpy()),
         "broken": int((~s.bond_state()).sum()),

@@ -543,3 +543,45 @@ def test_the_default_check_sees_a_literal(tmp_path):
     (pkg / "__init__.py").write_text("")
     (pkg / "run.py").write_text('MEMORY_SHARE = 0.9\n\n\ndef f(t):\n    return t.get("safety", 0.8)\n')
     assert default_literals(pkg) == {"cbpd_taichi/run.py": [(1, "MEMORY_SHARE"), (5, '.get("safety", 0.8)')]}
+
+
+def _unqualified_field_uses(text: str) -> list:
+    """The lines that read a field of the solver's ``Reference`` or ``State`` through the solver
+    itself (``self.s.u``, ``sv.col``, ``self.sv.X``, ``sv.state[b]``) instead of naming the
+    object (``self.s.state.u``, ``sv.ref.col``, ``sv.state.bond[b]``)."""
+    from cbpd_taichi.solver import REF_FIELDS, STATE_FIELDS
+
+    names = "|".join((*REF_FIELDS, *STATE_FIELDS))
+    field = re.compile(rf"\b(?:self\.s|self\.sv|sv)\.(?:(?:{names})\b|state\b(?!\.))")
+    return [ln.strip() for ln in text.splitlines() if field.search(ln)]
+
+
+def test_the_unqualified_field_check_sees_a_field_read_through_the_solver():
+    assert _unqualified_field_uses("        j = sv.col[b]\n        ok = sv.state[b]\n") == [
+        "j = sv.col[b]",
+        "ok = sv.state[b]",
+    ]
+    assert _unqualified_field_uses("j = sv.ref.col[b]\nok = self.s.state.bond[b]\nn = sv.n_bonds\n") == []
+
+
+def test_the_package_names_the_reference_or_the_state_of_every_field_it_reads():
+    """Issue 25, item 2: the models, the observables, ADR and the force terms read the specimen's
+    fixed data as ``.ref.<name>`` and what a step changes as ``.state.<name>``, so that a reader of
+    a model's file sees which is which (``Solver.u`` and the like stay for scripts)."""
+    bad = {
+        str(p.relative_to(ROOT)): lines
+        for p in sorted(PKG.rglob("*.py"))
+        if (lines := _unqualified_field_uses(p.read_text()))
+    }
+    assert not bad, bad
+
+
+def test_the_solver_gives_every_field_of_its_reference_and_state_by_name():
+    """``Solver.<name>`` for each of REF_FIELDS and STATE_FIELDS is a read-only alias of
+    ``ref.<name>`` or ``state.<name>``: the two lists and the aliases agree."""
+    from cbpd_taichi.solver import REF_FIELDS, STATE_FIELDS, Solver
+
+    for part, names in (("ref", REF_FIELDS), ("state", STATE_FIELDS)):
+        for k in names:
+            prop = getattr(Solver, k)
+            assert isinstance(prop, property) and prop.fset is None and prop.__doc__ == f"``{part}.{k}``", k

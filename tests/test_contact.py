@@ -79,9 +79,9 @@ def test_candidates_are_the_brute_force_pairs():
     u = rng.normal(0.0, 0.25e-3, (s.n, 2))
     s.set_displacement(u)
     # break a few bonds, so that broken, intact and absent bonds all occur
-    st = s.state.to_numpy()
+    st = s.state.bond.to_numpy()
     st[rng.choice(s.n_bonds, 400, replace=False)] = 0
-    s.state.from_numpy(st)
+    s.state.bond.from_numpy(st)
     term.rebuild(s.u)
     x = s.spec.x + u
     rc = term.d_c + term.skin
@@ -114,9 +114,9 @@ def test_contact_force_is_its_formula():
     right = x0[:, 0] > 0.012
     u[right, 0] -= 0.004 + 0.35e-3  # the right disc pushed 0.35 mm into the left
     s.set_displacement(u)
-    st = s.state.to_numpy()
+    st = s.state.bond.to_numpy()
     st[rng.choice(s.n_bonds, 300, replace=False)] = 0
-    s.state.from_numpy(st)
+    s.state.bond.from_numpy(st)
     s._apply_terms(s.u, book=False)
     fc = s.fc.to_numpy()
     x = x0 + u

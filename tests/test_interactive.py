@@ -58,10 +58,10 @@ def test_scalpel_breaks_exactly_the_bonds_across_it_and_books_them(tmp_path):
     ses.set_tool("scalpel")
     p0, p1 = (0.0121, -0.001), (0.0121, 0.0061)
     x = s.positions()
-    before = s.state.to_numpy()[: s.n_bonds].copy()
+    before = s.state.bond.to_numpy()[: s.n_bonds].copy()
     e0 = s.energies()
     drag(ses, p0, p1)
-    after = s.state.to_numpy()[: s.n_bonds]
+    after = s.state.bond.to_numpy()[: s.n_bonds]
     want = crossing(x, s.spec.family, p0, p1) & (before == 1)
     assert want.sum() > 20
     np.testing.assert_array_equal((before == 1) & (after == 0), want)
@@ -311,7 +311,7 @@ def test_pin_holds_exactly_the_particles_in_the_rectangle(tmp_path):
     x = s.positions()
     sel = np.all((x >= lo2) & (x <= hi2), axis=1)
     fam = s.spec.family
-    st = s.state.to_numpy()[: s.n_bonds]
+    st = s.state.bond.to_numpy()[: s.n_bonds]
     ends = sel[fam.rows()] | sel[fam.col]
     assert ends.any() and np.all(st[ends] != 1)
 

@@ -43,23 +43,23 @@ class ConicalBondBased(bonds.BondModel):
         sv = self.s
         f = ti.Vector([0.0, 0.0], self.real)
         up = src[p]
-        for b in range(sv.row_ptr[p], sv.row_ptr[p + 1]):
+        for b in range(sv.ref.row_ptr[p], sv.ref.row_ptr[p + 1]):
             j, xi, eta, y = bonds.bond(sv, b, src, up)
-            il = sv.ilen[b]
+            il = sv.ref.ilen[b]
             s, sl = bonds.stretch(xi, eta, y, il)
-            f += ti.select(sv.state[b] != 0, self._c(il) * bonds.weight(sv, b) * sl, 0.0) * y
+            f += ti.select(sv.state.bond[b] != 0, self._c(il) * bonds.weight(sv, b) * sl, 0.0) * y
         return f, ti.cast(0.0, self.real)
 
     @ti.func
     def strain_density(self, p):
         sv = self.s
         e = ti.cast(0.0, self.real)
-        up = sv.u[p]
-        for b in range(sv.row_ptr[p], sv.row_ptr[p + 1]):
-            j, xi, eta, y = bonds.bond(sv, b, sv.u, up)
-            il = sv.ilen[b]
+        up = sv.state.u[p]
+        for b in range(sv.ref.row_ptr[p], sv.ref.row_ptr[p + 1]):
+            j, xi, eta, y = bonds.bond(sv, b, sv.state.u, up)
+            il = sv.ref.ilen[b]
             s, _ = bonds.stretch(xi, eta, y, il)
-            e += ti.select(sv.state[b] != 0, 0.25 * self._c(il) * s * s * bonds.weight(sv, b) / il, 0.0)
+            e += ti.select(sv.state.bond[b] != 0, 0.25 * self._c(il) * s * s * bonds.weight(sv, b) / il, 0.0)
         return e
 
 
@@ -287,16 +287,16 @@ class OneFile(bonds.BondModel):
         f = ti.Vector([0.0, 0.0], self.real)
         e_diss = ti.cast(0.0, self.real)
         up = src[p]
-        for b in range(sv.row_ptr[p], sv.row_ptr[p + 1]):
-            if sv.state[b] != 0:
+        for b in range(sv.ref.row_ptr[p], sv.ref.row_ptr[p + 1]):
+            if sv.state.bond[b] != 0:
                 j, xi, eta, y = bonds.bond(sv, b, src, up)
-                il = sv.ilen[b]
+                il = sv.ref.ilen[b]
                 s, sl = bonds.stretch(xi, eta, y, il)
                 w = bonds.weight(sv, b)
                 broke = False
                 if ti.static(fail):
-                    if sv.state[b] == 1 and self.breaks(self.failure_energy(s, il, 0.0), s, il):
-                        sv.state[b] = ti.u8(0)
+                    if sv.state.bond[b] == 1 and self.breaks(self.failure_energy(s, il, 0.0), s, il):
+                        sv.state.bond[b] = ti.u8(0)
                         e_diss += 0.25 * self.c_n * s * s * w / il
                         broke = True
                 if not broke:

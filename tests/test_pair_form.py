@@ -27,12 +27,12 @@ def damage_bonds(spec, s, frac, seed):
     """Break a random fraction of the (undirected) bonds, both directions at once."""
     fam = spec.family
     rng = np.random.default_rng(seed)
-    st = s.state.to_numpy()
+    st = s.state.bond.to_numpy()
     i = fam.rows()
     cut = (rng.random(fam.n_bonds) < frac) & (i < fam.col)
     cut[fam.rev[cut]] = True
     st[: fam.n_bonds][cut] = 0
-    s.state.from_numpy(st)
+    s.state.bond.from_numpy(st)
     return cut
 
 
@@ -114,7 +114,7 @@ def test_rotation_form_with_negative_k_t_has_negative_energy_on_a_damaged_family
         s = Solver(spec, 1e-8)
         fam = spec.family
         c = int(np.argmin(np.linalg.norm(spec.x - spec.x.mean(axis=0), axis=1)))
-        st = s.state.to_numpy()
+        st = s.state.bond.to_numpy()
         bonds = np.arange(fam.row_ptr[c], fam.row_ptr[c + 1])
         xi = spec.x[fam.col[bonds]] - spec.x[c]
         keep = (np.abs(xi[:, 1]) < 1e-9) & (np.abs(np.abs(xi[:, 0]) - spec.dx) < 1e-9)
@@ -122,7 +122,7 @@ def test_rotation_form_with_negative_k_t_has_negative_energy_on_a_damaged_family
         cut = bonds[~keep]
         st[cut] = 0
         st[fam.rev[cut]] = 0
-        s.state.from_numpy(st)
+        s.state.bond.from_numpy(st)
         u = np.zeros((spec.n, 2))
         u[c, 1] = 0.05 * spec.dx
         energies[form] = strain_energy(s, u)
@@ -215,13 +215,13 @@ def test_failure_energy_of_a_bond_is_what_its_removal_releases(nu):
         e0 = strain_energy(s, u)
         drops = []
         for b in range(fam.row_ptr[p], fam.row_ptr[p + 1]):
-            st = s.state.to_numpy()
+            st = s.state.bond.to_numpy()
             st[[b, fam.rev[b]]] = 0
-            s.state.from_numpy(st)
+            s.state.bond.from_numpy(st)
             w = float(np.float32(fam.beta[b] * spec.vol[fam.col[b]]))
             drops.append((e0 - strain_energy(s, u)) / (w * spec.vol[p]))
             st[[b, fam.rev[b]]] = 1
-            s.state.from_numpy(st)
+            s.state.bond.from_numpy(st)
         energies[rule] = (r[p], np.array(drops))
     top, drops = energies["released"]
     assert np.min(np.abs(drops / top - 1)) < 1e-6  # one of p's bonds releases exactly its failure energy

@@ -376,6 +376,15 @@ def test_solver_state_round_trip_is_bitwise():
     assert sa.keys() == sc_.keys()
     for k in sa:
         assert np.array_equal(sa[k], sc_[k]), k
+    # what a checkpoint leaves out: the reference data, which no step writes (300 steps, bonds
+    # broken on the way, leave every field of ``ref`` bitwise as uploaded)
+    from cbpd_taichi import layout
+    from cbpd_taichi.solver import REF_FIELDS
+
+    fresh = Solver(spec, dt)
+    assert int(sa["state"].sum()) < int(fresh.get_state()["state"].sum())  # bonds did break
+    for k in REF_FIELDS:
+        assert np.array_equal(layout.get(getattr(a.ref, k)), layout.get(getattr(fresh.ref, k))), k
     with pytest.raises(ValueError):
         bad = b.get_state()
         bad["u"] = bad["u"][:-1]

@@ -160,12 +160,12 @@ class BondRatios:
             out = e_l / (self.w_c * il)
             s = s_
         else:
-            up = sv.u[p]
-            j = sv.col[b]
-            xi = sv.xi[b]
-            y = xi + sv.u[j] - up
-            eta = sv.u[j] - up
-            il = sv.ilen[b]
+            up = sv.state.u[p]
+            j = sv.ref.col[b]
+            xi = sv.ref.xi[b]
+            y = xi + sv.state.u[j] - up
+            eta = sv.state.u[j] - up
+            il = sv.ref.ilen[b]
             s_, _ = bonds.stretch(xi, eta, y, il)
             e_bond = 0.5 * self.c_n * s_ * s_ / il
             if ti.static(self.m.has_pair):
@@ -179,9 +179,9 @@ class BondRatios:
     def _compute(self):
         sv = self.sv
         for p in range(sv.n):
-            for b in range(sv.row_ptr[p], sv.row_ptr[p + 1]):
+            for b in range(sv.ref.row_ptr[p], sv.ref.row_ptr[p + 1]):
                 out = ti.cast(0.0, sv.real)
-                if sv.state[b] == 1:
+                if sv.state.bond[b] == 1:
                     r, s = self._ratio(p, b)
                     out = r
                     if ti.static(self.tension_only):
@@ -281,10 +281,10 @@ def kink(
         if lam_init is None:
             lam_init = lam
         brk = np.flatnonzero((r >= 1.0) & (r >= (1.0 - batch) * rmax))
-        state = sv.state.to_numpy()
+        state = sv.state.bond.to_numpy()
         state[brk] = 0
         state[rev[brk]] = 0
-        sv.state.from_numpy(state)
+        sv.state.bond.from_numpy(state)
         sv.sums_stale()
         broken += len(np.unique(np.minimum(brk, rev[brk])))
         events += 1

@@ -18,7 +18,7 @@ A term is a class with:
 * ``build(solver, spec) -> term | None`` (classmethod): the term for a specimen, or None when
   the scene does not use it;
 * ``apply(src, first, book, dt)``: the force density of the displacement field ``src`` [m]
-  into ``solver.fc`` (``first``: assign instead of add); with ``book`` the energy it
+  into ``solver.state.fc`` (``first``: assign instead of add); with ``book`` the energy it
   dissipates over the step of size ``dt`` [s] is booked (``False`` for the initial forces);
 * ``begin(dt, t)`` and ``end(dt, t_new, more)``: its own state's first and second half of a
   velocity-Verlet step (a rigid body's kick and drift; ``more``: the next step's first half

@@ -141,7 +141,7 @@ class ParticleContact:
             lo = ti.Vector([big, big], self.real)
             hi = -lo
             for i in range(blk * BLOCK, ti.min((blk + 1) * BLOCK, self.n)):
-                x = self.sv.X[i] + src[i]
+                x = self.sv.ref.X[i] + src[i]
                 lo = ti.min(lo, x)
                 hi = ti.max(hi, x)
             self.blk4[blk] = ti.Vector([lo[0], lo[1], hi[0], hi[1]])
@@ -167,7 +167,7 @@ class ParticleContact:
         for c in range(nx * ny):
             self.cell_fill[c] = 0
         for i in range(self.n):
-            cx, cy = self._cell(self.sv.X[i] + src[i], x0, y0, inv_h, nx, ny)
+            cx, cy = self._cell(self.sv.ref.X[i] + src[i], x0, y0, inv_h, nx, ny)
             c = cy * nx + cx
             self.cell_of[i] = c
             ti.atomic_add(self.cell_fill[c], 1)
@@ -194,7 +194,7 @@ class ParticleContact:
         sv = self.sv
         self.flags[0] = 0
         for i in range(self.n):
-            xi = sv.X[i] + src[i]
+            xi = sv.ref.X[i] + src[i]
             cx, cy = self._cell(xi, x0, y0, inv_h, nx, ny)
             cnt = 0
             for oy in ti.static(range(-1, 2)):
@@ -204,15 +204,15 @@ class ParticleContact:
                         c = gy * nx + gx
                         for k in range(self.cell_start[c], self.cell_start[c + 1]):
                             j = self.order[k]
-                            d = sv.X[j] + src[j] - xi
+                            d = sv.ref.X[j] + src[j] - xi
                             if j != i and d.norm_sqr() < rc * rc:
                                 b = -1
                                 keep = 1
-                                for q in range(sv.row_ptr[i], sv.row_ptr[i + 1]):
-                                    if sv.col[q] == j:
+                                for q in range(sv.ref.row_ptr[i], sv.ref.row_ptr[i + 1]):
+                                    if sv.ref.col[q] == j:
                                         b = q
                                 if b >= 0:
-                                    st = sv.state[b]
+                                    st = sv.state.bond[b]
                                     if st == 3:
                                         keep = 0  # unbreakable: never a contact pair
                                     elif (st & 1) == 0:
@@ -266,7 +266,7 @@ class ParticleContact:
         for blk in range(self.nblk):
             m = ti.cast(0.0, self.real)
             for i in range(blk * BLOCK, ti.min((blk + 1) * BLOCK, self.n)):
-                d = self.sv.X[i] + src[i] - self.xb[i]
+                d = self.sv.ref.X[i] + src[i] - self.xb[i]
                 m = ti.max(m, d.norm_sqr())
             self.blk1[blk] = m
         out = 0.0
@@ -287,7 +287,7 @@ class ParticleContact:
         dc = ti.cast(self.d_c, self.real)
         cc = ti.cast(self.c_c, self.real)
         for i in range(self.n):
-            xi = sv.X[i] + src[i]
+            xi = sv.ref.X[i] + src[i]
             f = ti.Vector([0.0, 0.0], self.real)
             ft = ti.Vector([0.0, 0.0], self.real)
             for k in range(self.ncand[i]):
@@ -295,30 +295,30 @@ class ParticleContact:
                 b = self.candb[i, k]
                 touch = b < 0
                 if not touch:
-                    touch = (sv.state[b] & 1) == 0  # the bond is broken: the pair may touch
+                    touch = (sv.state.bond[b] & 1) == 0  # the bond is broken: the pair may touch
                 if touch:
-                    d = xi - (sv.X[j] + src[j])  # from j to i
+                    d = xi - (sv.ref.X[j] + src[j])  # from j to i
                     r2 = d.norm_sqr()
                     if r2 < dc * dc:
                         r = ti.sqrt(r2)
                         e = d / ti.max(r, 1e-30 * dc)
-                        fn = cc * (dc - r) * sv.vol[j]
+                        fn = cc * (dc - r) * sv.ref.vol[j]
                         f += fn * e
                         if ti.static(self.friction):
-                            w = sv.v[i] - sv.v[j]
+                            w = sv.state.v[i] - sv.state.v[j]
                             w -= w.dot(e) * e
                             wn = w.norm()
                             if wn > 0:
                                 ft -= self.mu * fn * ti.min(1.0, wn / self.v_reg) * w / wn
             if ti.static(self.friction):
                 if ti.static(book):
-                    self.fdiss[i] -= 0.5 * dt * ti.cast(sv.vol[i] * (self.ff[i] + ft).dot(sv.v[i]), ti.f64)
+                    self.fdiss[i] -= 0.5 * dt * ti.cast(sv.ref.vol[i] * (self.ff[i] + ft).dot(sv.state.v[i]), ti.f64)
                 self.ff[i] = ft
                 f += ft
             if ti.static(first):
-                sv.fc[i] = f
+                sv.state.fc[i] = f
             else:
-                sv.fc[i] += f
+                sv.state.fc[i] += f
 
     def apply(self, src, first: bool, book: bool, dt: float):
         self.ensure(src)
@@ -338,18 +338,18 @@ class ParticleContact:
         out = ti.Vector([0.0, 0.0, 0.0], ti.f64)
         self.gap[None] = 1e300
         for i in range(self.n):
-            xi = sv.X[i] + src[i]
+            xi = sv.ref.X[i] + src[i]
             for k in range(self.ncand[i]):
                 j = self.cand[i, k]
                 b = self.candb[i, k]
                 touch = b < 0
                 if not touch:
-                    touch = (sv.state[b] & 1) == 0
+                    touch = (sv.state.bond[b] & 1) == 0
                 if touch:
-                    r = ti.cast((xi - (sv.X[j] + src[j])).norm(), ti.f64)
+                    r = ti.cast((xi - (sv.ref.X[j] + src[j])).norm(), ti.f64)
                     ti.atomic_min(self.gap[None], r / self.d_c)
                     if r < self.d_c:
-                        out[0] += 0.25 * self.c_c * sv.vol[i] * sv.vol[j] * (self.d_c - r) ** 2
+                        out[0] += 0.25 * self.c_c * sv.ref.vol[i] * sv.ref.vol[j] * (self.d_c - r) ** 2
             if ti.static(self.friction):
                 out[1] += self.fdiss[i]
         out[2] = self.gap[None]
@@ -358,8 +358,8 @@ class ParticleContact:
     def measures(self) -> dict:
         """Contact energy [J], friction dissipation [J] and the closest contact pair's distance
         over ``d_c`` [-] (inf: no candidate pair) of the solver's current displacement."""
-        self.ensure(self.sv.u)
-        e = self._energy(self.sv.u)
+        self.ensure(self.sv.state.u)
+        e = self._energy(self.sv.state.u)
         closest = float(e[2]) if e[2] < 1e299 else math.inf
         self.closest_min = min(self.closest_min, closest)
         return {"contact": float(e[0]), "friction": float(e[1]), "closest": closest}

@@ -322,22 +322,22 @@ class Impactors:
         dw = ti.cast(self.d_w, self.real)
         cw = ti.cast(2.0 * self.c_c, self.real)
         for p in range(self.n):
-            x = sv.X[p] + src[p]
+            x = sv.ref.X[p] + src[p]
             f = ti.Vector([0.0, 0.0], self.real)
             for q in range(self.k):
                 d, nrm = self._sdf(q, x)
                 fq = ti.Vector([0.0, 0.0], self.real)
                 u = 0.0
                 if d < dw:
-                    fq = cw * sv.vol[p] * (dw - d) * nrm
-                    u = 0.5 * cw * sv.vol[p] * sv.vol[p] * ti.cast((dw - d) ** 2, ti.f64)
+                    fq = cw * sv.ref.vol[p] * (dw - d) * nrm
+                    u = 0.5 * cw * sv.ref.vol[p] * sv.ref.vol[p] * ti.cast((dw - d) ** 2, ti.f64)
                 f += fq
-                self.react[q, p] = -fq * sv.vol[p]
+                self.react[q, p] = -fq * sv.ref.vol[p]
                 self.upot[q, p] = u
             if ti.static(first):
-                sv.fc[p] = f
+                sv.state.fc[p] = f
             else:
-                sv.fc[p] += f
+                sv.state.fc[p] += f
         for q, blk in ti.ndrange(self.k, self.nblk):
             s = ti.Vector([0.0, 0.0], ti.f64)
             for p in range(blk * BLOCK, ti.min((blk + 1) * BLOCK, self.n)):

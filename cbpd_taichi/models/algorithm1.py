@@ -77,20 +77,20 @@ class Algorithm1(bonds.BondModel):
         cross product y_ij x y_ik), which makes it equal to dphi_ik - dphi_ij.
         Stores g_b = sum_k w_ik (dphi_ij - dphi_ik) and q_b = sum_k w_ik (dtheta)^2."""
         for i in range(self.n):
-            xi_i = self.s.X[i]
-            ui = self.s.u[i]
-            for b in range(self.s.row_ptr[i], self.s.row_ptr[i + 1]):
+            xi_i = self.s.ref.X[i]
+            ui = self.s.state.u[i]
+            for b in range(self.s.ref.row_ptr[i], self.s.ref.row_ptr[i + 1]):
                 g = ti.cast(0.0, self.real)
                 q = ti.cast(0.0, self.real)
-                if self.s.state[b]:
-                    j = self.s.col[b]
-                    xj = self.s.X[j] - xi_i
-                    yj = xj + self.s.u[j] - ui
-                    for c in range(self.s.row_ptr[i], self.s.row_ptr[i + 1]):
-                        if c != b and self.s.state[c]:
-                            k = self.s.col[c]
-                            xk = self.s.X[k] - xi_i
-                            yk = xk + self.s.u[k] - ui
+                if self.s.state.bond[b]:
+                    j = self.s.ref.col[b]
+                    xj = self.s.ref.X[j] - xi_i
+                    yj = xj + self.s.state.u[j] - ui
+                    for c in range(self.s.ref.row_ptr[i], self.s.ref.row_ptr[i + 1]):
+                        if c != b and self.s.state.bond[c]:
+                            k = self.s.ref.col[c]
+                            xk = self.s.ref.X[k] - xi_i
+                            yk = xk + self.s.state.u[k] - ui
                             c0 = ti.math.clamp(xj.dot(xk) / (xj.norm() * xk.norm()), -1.0, 1.0)
                             c1 = ti.math.clamp(yj.dot(yk) / (yj.norm() * yk.norm()), -1.0, 1.0)
                             dth = ti.acos(c1) - ti.acos(c0)
@@ -107,7 +107,7 @@ class Algorithm1(bonds.BondModel):
         g_jp = ti.cast(0.0, self.real)
         q_p = ti.cast(0.0, self.real)
         q_j = ti.cast(0.0, self.real)
-        rb = self.s.rev[b]
+        rb = self.s.ref.rev[b]
         g_pj, g_jp = self.g_alg[b], self.g_alg[rb]
         q_p, q_j = self.q_alg[b], self.q_alg[rb]
         return g_pj, g_jp, q_p, q_j
@@ -122,19 +122,19 @@ class Algorithm1(bonds.BondModel):
         e_diss = ti.cast(0.0, self.real)
         kt = self.k_t
         cn = self.c_n
-        up = self.s.u[p]
-        for b in range(self.s.row_ptr[p], self.s.row_ptr[p + 1]):
-            if self.s.state[b]:
-                j, xi, eta, y = bonds.bond(self.s, b, self.s.u, up)
-                il = self.s.ilen[b]
+        up = self.s.state.u[p]
+        for b in range(self.s.ref.row_ptr[p], self.s.ref.row_ptr[p + 1]):
+            if self.s.state.bond[b]:
+                j, xi, eta, y = bonds.bond(self.s, b, self.s.state.u, up)
+                il = self.s.ref.ilen[b]
                 s, sl = bonds.stretch(xi, eta, y, il)
                 w = bonds.weight(self.s, b)
                 fb = (cn * sl) * y
                 g_pj, g_jp, q_p, q_j = self.bond_terms(p, b, j, xi, eta, y)
                 fb += kt * (g_pj + g_jp) / y.dot(y) * ti.Vector([-y[1], y[0]])
                 if ti.static(fail):
-                    if self.breaks(self.failure_energy(s, il, q_p + q_j), s, il) and self.s.state[b] == 1:
-                        self.s.state[b] = ti.u8(0)
+                    if self.breaks(self.failure_energy(s, il, q_p + q_j), s, il) and self.s.state.bond[b] == 1:
+                        self.s.state.bond[b] = ti.u8(0)
                 f += w * fb
         return f, e_diss
 
@@ -150,14 +150,14 @@ class Algorithm1(bonds.BondModel):
         """Strain-energy density of p [J/m^3]: the stretch part plus 1/4 k_t sum_j w_ij q_ij."""
         e = ti.cast(0.0, self.real)
         s2 = ti.cast(0.0, self.real)
-        up = self.s.u[p]
-        for b in range(self.s.row_ptr[p], self.s.row_ptr[p + 1]):  # one loop, as the stretch part's
-            xi = self.s.xi[b]
-            eta = self.s.u[self.s.col[b]] - up
-            il = self.s.ilen[b]
+        up = self.s.state.u[p]
+        for b in range(self.s.ref.row_ptr[p], self.s.ref.row_ptr[p + 1]):  # one loop, as the stretch part's
+            xi = self.s.ref.xi[b]
+            eta = self.s.state.u[self.s.ref.col[b]] - up
+            il = self.s.ref.ilen[b]
             s, _ = bonds.stretch(xi, eta, xi + eta, il)
             w = bonds.weight(self.s, b)
-            e += ti.select(self.s.state[b] != 0, 0.25 * self.c_n * s * s * w / il, 0.0)
-            s2 += ti.select(self.s.state[b] != 0, w * self.q_alg[b], 0.0)
+            e += ti.select(self.s.state.bond[b] != 0, 0.25 * self.c_n * s * s * w / il, 0.0)
+            s2 += ti.select(self.s.state.bond[b] != 0, w * self.q_alg[b], 0.0)
         e += 0.25 * self.k_t * s2
         return e

@@ -63,10 +63,10 @@ class BondBased(bonds.BondModel):
         cn = self.c_n
         up = src[p]
         n_brk = 0
-        for b in range(sv.row_ptr[p], sv.row_ptr[p + 1]):
-            st = sv.state[b]
+        for b in range(sv.ref.row_ptr[p], sv.ref.row_ptr[p + 1]):
+            st = sv.state.bond[b]
             j, xi, eta, y = bonds.bond(sv, b, src, up)
-            il = sv.ilen[b]
+            il = sv.ref.ilen[b]
             s, sl = bonds.stretch(xi, eta, y, il)
             keep = st != 0
             if ti.static(fail):
@@ -77,15 +77,15 @@ class BondBased(bonds.BondModel):
         if ti.static(fail):
             if n_brk > 0:  # rare: the particle again in scalar code, breaking bonds
                 f *= 0.0
-                for b in range(sv.row_ptr[p], sv.row_ptr[p + 1]):
-                    st = sv.state[b]
+                for b in range(sv.ref.row_ptr[p], sv.ref.row_ptr[p + 1]):
+                    st = sv.state.bond[b]
                     if st != 0:
                         j, xi, eta, y = bonds.bond(sv, b, src, up)
-                        il = sv.ilen[b]
+                        il = sv.ref.ilen[b]
                         s, sl = bonds.stretch(xi, eta, y, il)
                         w = bonds.weight(sv, b)
                         if st == 1 and self._fail(s, il):
-                            sv.state[b] = ti.u8(0)
+                            sv.state.bond[b] = ti.u8(0)
                             # what it takes out of the mechanical energy (see ``CBPD._sums_rare`` in
                             # cbpd.py), from the bond at the start of the step, u_n = u - dt v_half:
                             # v_half from ``vh``, which this kernel does not write (the

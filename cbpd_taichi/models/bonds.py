@@ -3,8 +3,8 @@ angle wrapping (``ti.func``s, inlined into the kernels that call them).
 
 The functions that read the solver's fields take the solver ``sv`` (a
 :class:`~cbpd_taichi.solver.Solver`; a model passes its ``self.s``) as their first argument:
-``sv.col`` (n_bonds,) i32 neighbour index, ``sv.xi`` (n_bonds,) vec2 reference bond vector
-xi = X_j - X_i [m], ``sv.wgt`` (n_bonds,) f32 w = beta V_j [m^3], ``sv.real`` the real precision.
+``sv.ref.col`` (n_bonds,) i32 neighbour index, ``sv.ref.xi`` (n_bonds,) vec2 reference bond vector
+xi = X_j - X_i [m], ``sv.ref.wgt`` (n_bonds,) f32 w = beta V_j [m^3], ``sv.real`` the real precision.
 
 Then :class:`BondModel`, what every model is: its parameters, checks and calibration (host
 side), its fields, its failure energy and its kernels' ``ti.func``s.
@@ -114,8 +114,8 @@ def bond(sv: ti.template(), b, ufield: ti.template(), ui):
     """Bond b of a particle with displacement ui: (j, xi, eta, y) with the reference
     vector xi [m], the relative displacement eta = u_j - u_i [m] (what f32 computes
     from, see ``stretch``) and the deformed vector y = xi + eta [m]."""
-    j = sv.col[b]
-    xi = sv.xi[b]
+    j = sv.ref.col[b]
+    xi = sv.ref.xi[b]
     eta = ufield[j] - ui
     return j, xi, eta, xi + eta
 
@@ -134,7 +134,7 @@ def bond_cross(sv: ti.template(), xi, eta, y):
 @ti.func
 def weight(sv: ti.template(), b):
     """w_b = beta V_j [m^3] of bond b in the real precision (stored in f32)."""
-    return ti.cast(sv.wgt[b], sv.real)
+    return ti.cast(sv.ref.wgt[b], sv.real)
 
 
 @ti.data_oriented
@@ -163,8 +163,8 @@ class BondModel:
       f(m) -> int}``
 
     **Solver side**: ``Model(sv)`` with ``sv`` the :class:`~cbpd_taichi.solver.Solver`,
-    kept as ``self.s``: the model reads the solver's fields there (``self.s.u``,
-    ``self.s.state``, ...), and holds its parameters (``c_n``, ``k_t``, ``stretch_pair``,
+    kept as ``self.s``: the model reads the solver's fields there (``self.s.state.u``,
+    ``self.s.state.bond``, ...), and holds its parameters (``c_n``, ``k_t``, ``stretch_pair``,
     ``inv_delta``, ``pair_fail``, ``w_c``, ``tension_only``, from ``sv.spec.material``)
     and its own fields (``allocate``) itself.
 
@@ -225,7 +225,7 @@ class BondModel:
 
     # ---------------------------------------------------------------- solver side
     def __init__(self, sv):
-        self.s = sv  # the solver: its fields and sizes (self.s.u, self.s.state, self.s.n)
+        self.s = sv  # the solver: its fields and sizes (self.s.state.u, self.s.state.bond, self.s.n)
         self.n, self.real = sv.n, sv.real
         mat = sv.spec.material
         # the parameters of the kernels (Python numbers, compiled in as constants): a
@@ -273,9 +273,9 @@ class BondModel:
     def bond_energy(self, p, b):
         """(failure energy / L, stretch, il) of bond b of p in the current displacement."""
         sv = self.s
-        up = sv.u[p]
-        j, xi, eta, y = bond(sv, b, sv.u, up)
-        il = sv.ilen[b]
+        up = sv.state.u[p]
+        j, xi, eta, y = bond(sv, b, sv.state.u, up)
+        il = sv.ref.ilen[b]
         s, _ = stretch(xi, eta, y, il)
         q = s * 0.0
         if ti.static(self.has_pair):
@@ -294,14 +294,14 @@ class BondModel:
         over the intact bonds of the current displacement (a vectorised loop)."""
         sv = self.s
         e = ti.cast(0.0, self.real)
-        up = sv.u[p]
-        for b in range(sv.row_ptr[p], sv.row_ptr[p + 1]):
-            xi = sv.xi[b]
-            eta = sv.u[sv.col[b]] - up
-            il = sv.ilen[b]
+        up = sv.state.u[p]
+        for b in range(sv.ref.row_ptr[p], sv.ref.row_ptr[p + 1]):
+            xi = sv.ref.xi[b]
+            eta = sv.state.u[sv.ref.col[b]] - up
+            il = sv.ref.ilen[b]
             s, _ = stretch(xi, eta, xi + eta, il)
             w = weight(sv, b)
-            e += ti.select(sv.state[b] != 0, 0.25 * self.c_n * s * s * w / il, 0.0)
+            e += ti.select(sv.state.bond[b] != 0, 0.25 * self.c_n * s * s * w / il, 0.0)
         return e
 
 

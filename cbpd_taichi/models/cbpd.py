@@ -173,7 +173,7 @@ class CBPD(bonds.BondModel):
         q_p = ti.cast(0.0, self.real)
         q_j = ti.cast(0.0, self.real)
         ap, aj = self.A[p], self.A[j]
-        il = self.s.ilen[b]
+        il = self.s.ref.ilen[b]
         s, sl = bonds.stretch(xi, eta, y, il)
         r, ok = self._pair_var(xi, eta, y, s, False)
         d_p = self._rel(r, ap[3])
@@ -287,10 +287,10 @@ class CBPD(bonds.BondModel):
         ui = src[i]
         sp_i = self.Sp[i]
         psi_i = sp_i[3]
-        for b in range(self.s.row_ptr[i], self.s.row_ptr[i + 1]):
-            st = self.s.state[b]
+        for b in range(self.s.ref.row_ptr[i], self.s.ref.row_ptr[i + 1]):
+            st = self.s.state.bond[b]
             j, xi, eta, y = bonds.bond(self.s, b, src, ui)
-            il = self.s.ilen[b]
+            il = self.s.ref.ilen[b]
             s, sl = bonds.stretch(xi, eta, y, il)
             # the bond's rotation (or stretch): bitwise the same seen from either end
             # (cross and dot products are unchanged when both vectors flip); then
@@ -347,11 +347,11 @@ class CBPD(bonds.BondModel):
         ui = src[i]
         sp_i = self.Sp[i]
         psi_i = sp_i[3]
-        for b in range(self.s.row_ptr[i], self.s.row_ptr[i + 1]):
-            st = self.s.state[b]
+        for b in range(self.s.ref.row_ptr[i], self.s.ref.row_ptr[i + 1]):
+            st = self.s.state.bond[b]
             if st != 0:
                 j, xi, eta, y = bonds.bond(self.s, b, src, ui)
-                il = self.s.ilen[b]
+                il = self.s.ref.ilen[b]
                 s, sl = bonds.stretch(xi, eta, y, il)
                 r, ok_ = self._pair_var(xi, eta, y, s, False)
                 if ti.static(not self.stretch_pair):
@@ -367,14 +367,14 @@ class CBPD(bonds.BondModel):
                         broke = self._bond_fail(s, il, d, self._rel(r, sp_j[3]), sp_i, sp_j)
                 # the bond at the start of the step: u_old = u - dt v_half
                 dtr = ti.cast(dt, self.real)
-                etao = eta - dtr * (self.s.v[j] - self.s.v[i])
-                yo = y - dtr * (self.s.v[j] - self.s.v[i])
+                etao = eta - dtr * (self.s.state.v[j] - self.s.state.v[i])
+                yo = y - dtr * (self.s.state.v[j] - self.s.state.v[i])
                 so, slo = bonds.stretch(xi, etao, yo, il)
                 ro, ok_ = self._pair_var(xi, etao, yo, so, False)
                 do = self._rel(ro, psi_i)
                 dd = self._rel(d, do)
                 if broke:
-                    self.s.state[b] = ti.u8(0)
+                    self.s.state.bond[b] = ti.u8(0)
                     e_diss += 0.25 * self.c_n * s * so * w / il
                     a0 += q
                     a1 += q * d
@@ -400,7 +400,7 @@ class CBPD(bonds.BondModel):
             full_d = (s0 + a0) * (h2 + b2) - (h1 + b1) * (h1 + b1)
             new_d = s0 * h2 - h1 * h1
             e_diss += 0.25 * self.k_t * ((full - new) + (full_o - new_o) - (full_d - new_d))
-            self.s.diss[i] += self.s.vol[i] * e_diss
+            self.s.state.diss[i] += self.s.ref.vol[i] * e_diss
         return s0, s1, s2, fs
 
     @ti.func
@@ -413,12 +413,12 @@ class CBPD(bonds.BondModel):
         n_big = 0
         ap = self.A[p]
         up = src[p]
-        for b in range(self.s.row_ptr[p], self.s.row_ptr[p + 1]):
-            st = self.s.state[b]
+        for b in range(self.s.ref.row_ptr[p], self.s.ref.row_ptr[p + 1]):
+            st = self.s.state.bond[b]
             j, xi, eta, y = bonds.bond(self.s, b, src, up)
             aj = self.A[j]
             if ti.static(self.stretch_pair):
-                s, sl = bonds.stretch(xi, eta, y, self.s.ilen[b])
+                s, sl = bonds.stretch(xi, eta, y, self.s.ref.ilen[b])
                 d_p = s - ap[3]
                 d_j = s - aj[3]  # the same stretch in j's frame
                 g = (ap[0] * d_p - ap[1]) + (aj[0] * d_j - aj[1])  # g_pj + g_jp
