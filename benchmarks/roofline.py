@@ -53,7 +53,7 @@ TRIAD_MIB = 64  # MiB per triad array: 3 x 64 MiB leave the caches (64 and 512 M
 #  * ``src``/``dst`` (the two displacement buffers ``u``, ``u2``) and ``vh``/``vh2``
 #    alternate between steps; they are named ``u``, ``u2``, ``vh2`` here (same sizes).
 # ``_kick_drift`` and ``_copy`` of a fused step run once per ``step(n)`` call, not per step.
-_BOND = (("state", "r"), ("col", "r"), ("xi", "r"), ("ilen", "r"), ("wgt", "r"))
+_BOND = (("bond", "r"), ("col", "r"), ("xi", "r"), ("ilen", "r"), ("wgt", "r"))
 _FK_PARTICLE = (  # the solver's part of _forces_kick: loads, work, kick
     ("row_ptr", "r"),
     ("u", "r"),  # src
@@ -76,7 +76,7 @@ def kernel_traffic(solver) -> dict:
     model = solver.model
     drift = (("u2", "w"),)  # the fused first half of the next step: dst = src + dt v
     if model == "cbpd":
-        pair_bond = (("state", "r"), ("col", "r"), ("xi", "r"), ("wgt", "r"))
+        pair_bond = (("bond", "r"), ("col", "r"), ("xi", "r"), ("wgt", "r"))
         if solver.m.stretch_pair:
             pair_bond += (("ilen", "r"),)
         return {
@@ -100,7 +100,7 @@ def kernel_traffic(solver) -> dict:
                 "particle": (("v", "rw"), ("acc", "r"), ("loads.vgroup", "r"), ("u", "rw")),
             },
             "m._pairs": {
-                "bond": (("state", "r"), ("col", "r"), ("wgt", "r"), ("m.g_alg", "w"), ("m.q_alg", "w")),
+                "bond": (("bond", "r"), ("col", "r"), ("wgt", "r"), ("m.g_alg", "w"), ("m.q_alg", "w")),
                 "particle": (("row_ptr", "r"), ("X", "r"), ("u", "r")),
             },
             "_forces_kick": {

@@ -114,9 +114,10 @@ def fresh_runtime(arch: str, precision: str, cold_cache: bool = True):
 
 
 def solver_fields(solver) -> dict:
-    """Every Taichi field the solver holds, by name: its own attributes (``"u"``), then
-    those of its parts one level down (``"m.fs"``, ``"loads.vgroup"``, ``"adr.lam"``), each
-    field once (``loads.X`` is the solver's ``X``)."""
+    """Every Taichi field the solver holds, by name: its own, those of its ``ref`` and
+    ``state`` by their names there (``"X"``, ``"u"``, ``"bond"``), then those of its parts one
+    level down (``"m.fs"``, ``"loads.vgroup"``, ``"adr.lam"``), each field once (``loads.X``
+    is the reference's ``X``)."""
     from taichi.lang.field import Field
 
     out, seen = {}, set()
@@ -127,9 +128,11 @@ def solver_fields(solver) -> dict:
                 seen.add(id(f))
                 out[prefix + name] = f
 
-    add("", solver)
+    own = (solver, solver.ref, solver.state)
+    for obj in own:
+        add("", obj)
     for name, part in vars(solver).items():
-        if not isinstance(part, Field) and hasattr(part, "__dict__") and part is not solver:
+        if not isinstance(part, Field) and hasattr(part, "__dict__") and all(part is not o for o in own):
             add(name + ".", part)
     return out
 

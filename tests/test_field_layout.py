@@ -68,9 +68,11 @@ def _solver(name: str):
 def _fields(s) -> dict:
     import taichi as ti
 
-    # the solver's fields and its parts' (model, loads, ADR, observables), each field once
+    # the solver's fields (its reference data and state) and its parts' (model, loads, ADR,
+    # observables), each field once
     out, seen = {}, set()
-    for prefix, obj in (("", s), ("m.", s.m), ("loads.", s.loads), ("adr.", s.adr), ("obs.", s.obs)):
+    parts = (("", s), ("", s.ref), ("", s.state), ("m.", s.m), ("loads.", s.loads), ("adr.", s.adr), ("obs.", s.obs))
+    for prefix, obj in parts:
         for k, f in vars(obj).items():
             if isinstance(f, (ti.ScalarField, ti.MatrixField)) and id(f) not in seen:
                 seen.add(id(f))

@@ -317,7 +317,7 @@ def bond_release(kind: str, *, eps: float = 1e-3, dx: float = 1e-3) -> dict:
     sol.set_displacement(np.stack([eps * x[:, 0], -nu / (1 - nu) * eps * x[:, 1]], axis=1))
     c = int(np.argmin(np.hypot(x[:, 0], x[:, 1])))
     own = np.arange(fam.row_ptr[c], fam.row_ptr[c + 1])
-    st0 = sol.state.to_numpy()
+    st0 = sol.state.bond.to_numpy()
     sol.geometry_pass()
     u0 = sim.energies()["strain"]
     w_c = spec.material.w_c
@@ -327,18 +327,18 @@ def bond_release(kind: str, *, eps: float = 1e-3, dx: float = 1e-3) -> dict:
         st = st0.copy()
         st[own[st0[own] == 1]] = 3
         st[b] = 1
-        sol.state.from_numpy(st)
+        sol.state.bond.from_numpy(st)
         ratio = float(sol.bond_energy_ratio()[c])
         e_crit = ratio * w_c * spec.vol[c] * spec.vol[j] * fam.beta[b]
         st = st0.copy()
         st[b] = st[fam.rev[b]] = 0
-        sol.state.from_numpy(st)
+        sol.state.bond.from_numpy(st)
         sol.geometry_pass()
         released.append(u0 - sim.energies()["strain"])
         crit.append(e_crit)
         r_b.append(ratio)
         orient.append(np.round((spec.x[j] - spec.x[c]) / dx, 3).tolist())
-    sol.state.from_numpy(st0)
+    sol.state.bond.from_numpy(st0)
     rel, cr = np.array(released), np.array(crit)
     k = int(np.argmax(r_b))
     # bonds whose failure energy is not positive can never break (w_c > 0) and are left out:
