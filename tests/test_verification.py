@@ -364,9 +364,11 @@ LG_STORED = json.loads((ROOT / "docs" / "verification" / "lefm_growth.json").rea
 
 
 def test_the_lefm_growth_study_s_claims_are_the_tools_reading_of_its_runs():
-    """docs/verification/lefm_growth.json: three resolutions of CBPD (nu = 0.2), four tip offsets
-    each, and the judged claims are what ``tools/lefm_growth.py`` computes from the runs."""
-    assert sorted(r["dx"] for r in LG_RUNS) == [1e-3, 1.5e-3, 2e-3]
+    """docs/verification/lefm_growth.json: three resolutions of CBPD (nu = 0.2) at m = 3 and one
+    at m = 4 on the horizon of the coarsest (delta = 6 mm), four tip offsets each, and the judged
+    claims are what ``tools/lefm_growth.py`` computes from the runs."""
+    assert sorted(r["dx"] for r in LG_RUNS if LG.m_of(r) == 3) == [1e-3, 1.5e-3, 2e-3]
+    assert [(r["dx"], r["delta"]) for r in LG_RUNS if LG.m_of(r) == 4] == [(1.5e-3, pytest.approx(6e-3))]
     # every plate grew ("not converged" flags ADR's step cap in cycles after a crack had started
     # to run, which the report lists)
     assert all(len(r["rows"]) == 4 and all(math.isfinite(row["ratio"]) for row in r["rows"]) for r in LG_RUNS)
