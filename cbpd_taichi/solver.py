@@ -60,8 +60,8 @@ class Reference:
     uploaded once from a :class:`~cbpd_taichi.specimen.Specimen` and never written by a step
     (what Newton calls the ``Model``). The kernels read it as ``solver.ref.<name>``.
 
-    * ``X`` (n,) vec2 reference positions [m]; ``vol`` (n,) volumes [m^3]; ``rho`` the density
-      [kg/m^3] (a Python float, compiled into the kernels)
+    * ``X`` (n,) vec2 reference positions [m]; ``vol`` (n,) volumes [m^3] (the density is the
+      solver's ``rho``, a Python float compiled into the kernels)
     * the families in CSR form: ``row_ptr`` (n+1,) i32, particle i's bonds are
       ``row_ptr[i] .. row_ptr[i+1] - 1``; ``col`` (n_bonds,) i32 the neighbour j of each bond;
       ``rev`` (n_bonds,) i32 the reverse bond (j's bond to i)
@@ -78,8 +78,7 @@ class Reference:
 
     def __init__(self, spec: Specimen, real):
         n, nb = spec.n, spec.family.n_bonds
-        self.n, self.n_bonds, self.real = n, nb, real
-        self.rho = float(spec.material.rho)
+        self.n_bonds, self.real = nb, real
         nbb = max(nb, 1)
         self.X = ti.Vector.field(2, real, n)
         self.vol = layout.scalar(real, n)

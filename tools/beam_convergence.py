@@ -24,7 +24,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from glass_convergence import _f, run_sweep  # noqa: E402  (the same sweep runner and number format)
+from glass_convergence import _f, claim_rows, run_sweep  # noqa: E402  (the same sweep runner and formats)
 
 ROOT = Path(__file__).resolve().parent.parent
 SWEEP = ROOT / "scenes" / "sweeps" / "beam_convergence.yaml"
@@ -178,7 +178,7 @@ def write(rows: list, md: Path, *, wall: float | None = None) -> Path:
         + ", ".join(_f(q["t_crack_init"] if q else None, "{:.0f}", 1e6) for _, q in ps)
         + f" us); the paper's beam B, with its Eq. 41 critical energy: {PAPER_B * 1e6:.0f} us."
     )
-    judged = "".join(f"| {c} | {'met' if ok else 'not met'} | {fig} |\n" for c, ok, fig in judge(rows))
+    judged = claim_rows(judge(rows))
     text = f"""# Notched beam: the crack's initiation time against resolution
 
 Written by `tools/beam_convergence.py` from the runs of `scenes/sweeps/beam_convergence.yaml`:

@@ -37,6 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import kalthoff_convergence as _kc  # noqa: E402
 
 _f = _kc._f
+claim_rows = _kc.claim_rows
 
 ROOT = Path(__file__).resolve().parent.parent
 SWEEP = ROOT / "scenes" / "sweeps" / "glass_convergence.yaml"
@@ -271,7 +272,7 @@ def write(rows: list, md: Path, *, wall: float | None = None, quick: bool = Fals
         for a, q in series(rows)[name]
         if q is not None
     )
-    judged = "".join(f"| {c} | {'met' if ok else 'not met'} | {fig} |\n" for c, ok, fig in judge(rows))
+    judged = claim_rows(judge(rows))
     trends = "".join(
         f"* {what}, dx = "
         + ", ".join(f"{a['dx'] * 1e3:.3g}" for a, _ in pairs)

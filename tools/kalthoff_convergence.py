@@ -44,6 +44,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tools"))
+from verify import claim_rows  # noqa: E402  (the studies' one claims-table format)
+
 SWEEP = ROOT / "scenes" / "sweeps" / "kalthoff_convergence.yaml"
 # the projectile instead of the pushed strip (issue 24, item 8), run into ``<DIR>_projectile``
 PROJECTILE = ROOT / "scenes" / "sweeps" / "kalthoff_projectile.yaml"
@@ -378,7 +381,7 @@ def write(rows: list, md: Path, *, wall: float | None = None, quick: bool = Fals
         for name, r in ([("scene default (m3_dx1)", ref)] if ref and crit_rows else [])
         + [(f"{r['label']}: {r['note'].split(', ')[-1]}", r) for r in crit_rows]
     )
-    judged = "".join(f"| {c} | {'met' if ok else 'not met'} | {fig} |\n" for c, ok, fig in judge(rows))
+    judged = claim_rows(judge(rows))
     text = f"""# Kalthoff-Winkler: the crack direction against resolution
 
 Written by `tools/kalthoff_convergence.py` from the runs of

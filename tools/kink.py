@@ -599,11 +599,7 @@ def write_md(results: list, path: Path, *, wall: float, orientations=(), notes=(
     judged = judge(results, orientations)
     if judged:
         w("## The issue's targets\n")
-        w("| claim | | measured |")
-        w("|---|---|---|")
-        for c, ok, fig in judged:
-            w(f"| {c} | {'met' if ok else 'not met'} | {fig} |")
-        w("")
+        w(V.claims_table(judged))
     if notes:
         w("## Findings\n")
         L += notes

@@ -40,6 +40,17 @@ def m_of(r: dict) -> int:
     return int(r.get("m", 3))
 
 
+def finer_lattices(runs: list, kind: str) -> list:
+    """[(m = 3 run, finer run)]: each run of ``kind`` at m > 3 (by m) with the m = 3 run of the
+    same horizon, where there is one."""
+    out = []
+    for r in sorted((r for r in runs if r["kind"] == kind and m_of(r) > 3), key=m_of):
+        same = [q for q in runs if q["kind"] == kind and m_of(q) == 3 and abs(q["delta"] - r["delta"]) < 1e-12]
+        if same:
+            out.append((same[0], r))
+    return out
+
+
 def judge(runs: list) -> list:
     """(claim, met, figure) of the study, per model over its resolutions (coarsest to finest):
     the mean growth load within ``BAND`` of LEFM at every resolution; the growth spread over the
@@ -86,19 +97,16 @@ def judge(runs: list) -> list:
                     f"{means} at dx = {dxs} mm",
                 )
             )
-        for r in sorted((r for r in runs if r["kind"] == kind and m_of(r) > 3), key=m_of):
-            same = [q for q in rs if abs(q["delta"] - r["delta"]) < 1e-12]
-            if same:
-                q = same[0]
-                out.append(
-                    (
-                        f"{lab}: at delta = {r['delta'] * 1e3:g} mm the finer lattice (m = {m_of(r)}) nearer "
-                        f"LEFM than m = 3",
-                        abs(r["mean_ratio"] - 1) < abs(q["mean_ratio"] - 1),
-                        f"growth / LEFM {q['mean_ratio']:.3f} (m = 3, dx = {q['dx'] * 1e3:g} mm) -> "
-                        f"{r['mean_ratio']:.3f} (m = {m_of(r)}, dx = {r['dx'] * 1e3:g} mm)",
-                    )
+        for q, r in finer_lattices(runs, kind):
+            out.append(
+                (
+                    f"{lab}: at delta = {r['delta'] * 1e3:g} mm the finer lattice (m = {m_of(r)}) nearer "
+                    f"LEFM than m = 3",
+                    abs(r["mean_ratio"] - 1) < abs(q["mean_ratio"] - 1),
+                    f"growth / LEFM {q['mean_ratio']:.3f} (m = 3, dx = {q['dx'] * 1e3:g} mm) -> "
+                    f"{r['mean_ratio']:.3f} (m = {m_of(r)}, dx = {r['dx'] * 1e3:g} mm)",
                 )
+            )
     return out
 
 
@@ -297,21 +305,18 @@ def write_report(runs: list, out: Path) -> Path:
                 "line it sweeps; the relax-then-break loading overloads bonds before they break, so that "
                 "count is no clean measure).\n"
             )
-        for r in sorted((r for r in runs if r["kind"] == kind and m_of(r) > 3), key=m_of):
-            same = [q for q in m3 if abs(q["delta"] - r["delta"]) < 1e-12]
-            if same:
-                q = same[0]
-                w(
-                    f"* {V.LABEL[kind]}: **the excess is the lattice's.** At the same horizon "
-                    f"(delta = {r['delta'] * 1e3:g} mm) and notch (a / delta = 3), m = {m_of(r)} (dx = "
-                    f"{r['dx'] * 1e3:g} mm) grows the crack at {r['mean_ratio']:.3f} sigma_LEFM (spread "
-                    f"{r['spread']:.3f}), against {q['mean_ratio']:.3f} at m = 3 (dx = {q['dx'] * 1e3:g} mm): the "
-                    f"horizon and the process zone are the same, only the lattice is finer, so the "
-                    f"{(q['mean_ratio'] - 1) * 100:.0f} % of m = 3 come from the discreteness of its lattice, and "
-                    "the convergence to LEFM to study is "
-                    "in m (delta / dx), not in dx at a fixed m. Onset moves the other way (mean "
-                    f"{q['onset_mean']:.3f} -> {r['onset_mean']:.3f}).\n"
-                )
+        for q, r in finer_lattices(runs, kind):
+            w(
+                f"* {V.LABEL[kind]}: **the excess is the lattice's.** At the same horizon "
+                f"(delta = {r['delta'] * 1e3:g} mm) and notch (a / delta = 3), m = {m_of(r)} (dx = "
+                f"{r['dx'] * 1e3:g} mm) grows the crack at {r['mean_ratio']:.3f} sigma_LEFM (spread "
+                f"{r['spread']:.3f}), against {q['mean_ratio']:.3f} at m = 3 (dx = {q['dx'] * 1e3:g} mm): the "
+                f"horizon and the process zone are the same, only the lattice is finer, so the "
+                f"{(q['mean_ratio'] - 1) * 100:.0f} % of m = 3 come from the discreteness of its lattice, and "
+                "the convergence to LEFM to study is "
+                "in m (delta / dx), not in dx at a fixed m. Onset moves the other way (mean "
+                f"{q['onset_mean']:.3f} -> {r['onset_mean']:.3f}).\n"
+            )
     bad = [r for r in runs if not r["converged"]]
     if bad:
         w(
@@ -325,11 +330,7 @@ def write_report(runs: list, out: Path) -> Path:
     judged = judge(runs)
     if judged:
         w("## The study's claims\n")
-        w("| claim | | measured |")
-        w("|---|---|---|")
-        for c, ok, fig in judged:
-            w(f"| {c} | {'met' if ok else 'not met'} | {fig} |")
-        w("")
+        w(V.claims_table(judged))
     p = out / "lefm_growth.md"
     p.write_text("\n".join(L) + "\n")
     return p

@@ -1787,6 +1787,17 @@ STUDIES = (
 )
 
 
+def claim_rows(judged) -> str:
+    """The rows of a study's claims table, ``| claim | met or not met | measured |``, one line
+    each, from its judged claims [(claim, met, figure)]."""
+    return "".join(f"| {c} | {'met' if ok else 'not met'} | {fig} |\n" for c, ok, fig in judged)
+
+
+def claims_table(judged) -> str:
+    """A study's claims table: its header and :func:`claim_rows`."""
+    return "| claim | | measured |\n|---|---|---|\n" + claim_rows(judged)
+
+
 #: how ``--studies`` runs each study of ``STUDIES``: (its tool's arguments for the full study,
 #: for the quick smoke test or None where there is none); "{dir}" is the study's run folder
 STUDY_RUNS = {
